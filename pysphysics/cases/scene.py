@@ -1,0 +1,26 @@
+"""What a case generator hands to the solver: particles plus the facts derived from the geometry."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Scene:
+    """Geometry of a case, before any physics is chosen."""
+
+    fluid: np.ndarray  # (nf, dim) fluid particle centres, m
+    boundary: np.ndarray  # (nb, dim) wall particle centres, m
+    water_level: float  # initial free-surface height for the hydrostatic start, m
+    water_height: float  # reference depth H for c0 = coef sqrt(g H), m
+    tank_lower: np.ndarray  # inner tank box, m
+    tank_upper: np.ndarray
+    wet_lower: np.ndarray  # box of the initial water (walls near it start hydrostatic)
+    wet_upper: np.ndarray
+    info: dict = field(default_factory=dict)  # generator-specific facts (e.g. column width)
+
+    @property
+    def dim(self) -> int:
+        return self.fluid.shape[1]

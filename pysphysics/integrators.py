@@ -1,0 +1,139 @@
+"""Time integrators. Each advances the particles by one variable step ``dt``.
+
+- :class:`Symplectic`: position-Verlet / Leimkuhler symplectic scheme as in DualSPHysics
+  (Leimkuhler, Reich & Skeel 1996; Monaghan 2005), two rate evaluations per step, density updated
+  with the ratio form ``rho^{n+1} = rho^n (2 - eps)/(2 + eps)``, ``eps = -(drho/rho)^{n+1/2} dt``.
+- :class:`Verlet`: the Verlet scheme of SPHysics (Verlet 1967; Gomez-Gesteira et al. 2012) with an
+  Euler step every ``euler_every`` steps to keep the two interleaved solutions coupled; one rate
+  evaluation per step.
+
+Boundary particles (dynamic boundaries) evolve their density with the same scheme but do not move;
+their density is kept at or above rho0 so walls never attract fluid (Crespo et al. 2007).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .jit import SERIAL
+
+
+@njit(**SERIAL)
+def _update_boundary_density(rho, rho_base, drho, dt, n_fluid, rho0):
+    for i in range(n_fluid, rho.size):
+        rho[i] = max(rho_base[i] + dt * drho[i], rho0)
+
+
+@njit(**SERIAL)
+def symplectic_predictor(pos, vel, rho, acc, drho, n_fluid, dt, rho0, pos0, vel0, rho_0):
+    """Half step: keep state n in (pos0, vel0, rho_0), move (pos, vel, rho) to n+1/2."""
+    dim = pos.shape[0]
+    half = 0.5 * dt
+    rho_0[:] = rho
+    for d in range(dim):
+        for i in range(n_fluid):
+            pos0[d, i] = pos[d, i]
+            vel0[d, i] = vel[d, i]
+            pos[d, i] += half * vel[d, i]
+            vel[d, i] += half * acc[d, i]
+    for i in range(n_fluid):
+        rho[i] += half * drho[i]
+    _update_boundary_density(rho, rho_0, drho, half, n_fluid, rho0)
+
+
+@njit(**SERIAL)
+def symplectic_corrector(pos, vel, rho, acc, drho, n_fluid, dt, rho0, pos0, vel0, rho_0):
+    """Full step from state n with the rates at n+1/2."""
+    dim = pos.shape[0]
+    for d in range(dim):
+        for i in range(n_fluid):
+            v_new = vel0[d, i] + dt * acc[d, i]
+            pos[d, i] = pos0[d, i] + 0.5 * dt * (v_new + vel0[d, i])
+            vel[d, i] = v_new
+    for i in range(rho.size):
+        eps = -drho[i] / rho[i] * dt
+        r = rho_0[i] * (2.0 - eps) / (2.0 + eps)
+        rho[i] = r if i < n_fluid else max(r, rho0)
+
+
+@njit(**SERIAL)
+def verlet_update(pos, vel, rho, acc, drho, n_fluid, dt, rho0, vel_prev, rho_prev, euler):
+    """One Verlet step (``euler`` False) or Euler step (True); (vel_prev, rho_prev) hold step n-1."""
+    dim = pos.shape[0]
+    dt2 = 0.5 * dt * dt
+    for d in range(dim):
+        for i in range(n_fluid):
+            v = vel[d, i]
+            pos[d, i] += dt * v + dt2 * acc[d, i]
+            if euler:
+                vel[d, i] = v + dt * acc[d, i]
+            else:
+                vel[d, i] = vel_prev[d, i] + 2.0 * dt * acc[d, i]
+            vel_prev[d, i] = v
+    for i in range(rho.size):
+        r = rho[i]
+        if euler:
+            rn = r + dt * drho[i]
+        else:
+            rn = rho_prev[i] + 2.0 * dt * drho[i]
+        rho[i] = rn if i < n_fluid else max(rn, rho0)
+        rho_prev[i] = r
+
+
+class Symplectic:
+    """Symplectic position-Verlet scheme (DualSPHysics default); 2 rate evaluations per step."""
+
+    name = "symplectic"
+    evaluations_per_step = 2
+
+    def setup(self, particles):
+        self._pos0 = np.empty_like(particles.pos)
+        self._vel0 = np.empty_like(particles.vel)
+        self._rho0 = np.empty_like(particles.rho)
+
+    def step(self, sim) -> float:
+        p = sim.particles
+        sim.sort()
+        sim.evaluate_rates()
+        dt = sim.choose_dt()
+        symplectic_predictor(p.pos, p.vel, p.rho, sim.acc, sim.drho, p.n_fluid, dt, sim.rho0,
+                             self._pos0, self._vel0, self._rho0)
+        # Rates at n+1/2 reuse the cell order of step n: particles moved by < 0.01 h (CFL), so the
+        # ranges still hold every pair inside the support except at its very edge, where W' ~ 0.
+        sim.evaluate_rates()
+        symplectic_corrector(p.pos, p.vel, p.rho, sim.acc, sim.drho, p.n_fluid, dt, sim.rho0,
+                             self._pos0, self._vel0, self._rho0)
+        return dt
+
+
+class Verlet:
+    """SPHysics Verlet scheme with an Euler step every ``euler_every`` steps; 1 evaluation per step."""
+
+    name = "verlet"
+    evaluations_per_step = 1
+
+    def __init__(self, euler_every: int = 40):
+        self.euler_every = int(euler_every)
+        self._count = 0
+
+    def setup(self, particles):
+        # Held in the particle extras so the cell sort permutes them with the particles.
+        particles.extras["vel_prev"] = particles.vel.copy()
+        particles.extras["rho_prev"] = particles.rho.copy()
+        self._count = 0
+
+    def step(self, sim) -> float:
+        p = sim.particles
+        sim.sort()
+        sim.evaluate_rates()
+        dt = sim.choose_dt()
+        # The first step has no n-1 state: it is an Euler step.
+        euler = self._count % self.euler_every == 0
+        verlet_update(p.pos, p.vel, p.rho, sim.acc, sim.drho, p.n_fluid, dt, sim.rho0,
+                      p.extras["vel_prev"], p.extras["rho_prev"], euler)
+        self._count += 1
+        return dt
+
+
+INTEGRATORS = {"symplectic": Symplectic, "verlet": Verlet}

@@ -1,0 +1,690 @@
+"""Declaration of every key of a pysphysics case file.
+
+This module is THE one place where case keys live.  Each key is declared
+once, with its type, unit, default, one-line description and constraints;
+the loader (:mod:`pysphysics.io.casefile`), the resolved-case writer and the
+reference documentation (``docs/case_reference.md``) are all derived from
+these declarations.
+
+Adding things
+-------------
+* A new key: add a :func:`key` line to its :func:`section`.
+* A new method with parameters (a new viscosity model, integrator, ...):
+  add the option to the ``choices`` of the selecting key and declare its
+  parameter table right after it, as a sub-section with
+  ``when=("physics.viscosity", "my_model")``.
+* A new case generator: add it to ``case.generator`` and declare a top-level
+  section with ``when=("case.generator", "my_generator")``, plus its
+  cross-field rules (``rules=[...]``).
+* A cross-field rule is a function ``rule(v)`` that reads resolved values
+  with ``v["section.key"]``, formats references with ``v.ref("section.key")``
+  and calls ``v.fail(message, *keys)`` (error) or ``v.warn(message)``.  Its
+  docstring's first line appears in the reference documentation.
+
+Regenerate the documentation with::
+
+    python -m pysphysics.io.schema > docs/case_reference.md
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import sys
+from dataclasses import dataclass
+from typing import Any, Callable, Iterator
+
+__all__ = [
+    "Key",
+    "Section",
+    "FloatVector",
+    "RuleViolation",
+    "SCHEMA",
+    "MIN_PARTICLES_ACROSS",
+    "key",
+    "section",
+    "iter_sections",
+    "iter_keys",
+    "find_key",
+    "find_section",
+    "format_value",
+    "describe_value",
+    "min_wall_layers",
+    "reference_markdown",
+]
+
+#: a water dimension must span at least this many particle spacings
+MIN_PARTICLES_ACROSS = 4
+
+_NAME_RE = re.compile(r"^[a-z][a-z0-9_]*$")
+
+
+# --------------------------------------------------------------------------
+# value types
+# --------------------------------------------------------------------------
+@dataclass(frozen=True)
+class FloatVector:
+    """Type of a key holding an array of floats (optionally of fixed length)."""
+
+    length: int | None = None
+
+    def __str__(self) -> str:
+        return f"float[{self.length}]" if self.length else "float[]"
+
+
+_TYPE_NAMES = {str: "str", int: "int", float: "float", bool: "bool"}
+
+
+class TypeMismatch(Exception):
+    """Raised by :meth:`Key.coerce` when a value has the wrong type."""
+
+
+class RuleViolation(Exception):
+    """Raised by a cross-field rule; ``keys`` are the dotted keys involved."""
+
+    def __init__(self, message: str, keys: tuple[str, ...] = ()):
+        super().__init__(message)
+        self.message = message
+        self.keys = tuple(keys)
+
+
+def format_value(value: Any) -> str:
+    """Render a value the way it is written in TOML (strings double-quoted)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        out = ['"']
+        for ch in value:
+            if ch == '"':
+                out.append('\\"')
+            elif ch == "\\":
+                out.append("\\\\")
+            elif ch == "\n":
+                out.append("\\n")
+            elif ch == "\t":
+                out.append("\\t")
+            elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+                out.append(f"\\u{ord(ch):04x}")
+            else:
+                out.append(ch)
+        out.append('"')
+        return "".join(out)
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(format_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {format_value(v)}" for k, v in value.items()) + "}"
+    return str(value)  # dates and times
+
+
+def describe_value(value: Any) -> str:
+    """'the string "abc"', 'the integer 3', ... for error messages."""
+    shown = format_value(value)
+    if len(shown) > 60:
+        shown = shown[:57] + "..."
+    if isinstance(value, bool):
+        kind = "the boolean"
+    elif isinstance(value, str):
+        kind = "the string"
+    elif isinstance(value, int):
+        kind = "the integer"
+    elif isinstance(value, float):
+        kind = "the float"
+    elif isinstance(value, (list, tuple)):
+        kind = "the array"
+    elif isinstance(value, dict):
+        kind = "the table"
+    else:
+        kind = "the date/time"
+    return f"{kind} {shown}"
+
+
+def _num(x: float) -> str:
+    """Compact number for messages: 2.0 -> '2', 0.068 -> '0.068'."""
+    if isinstance(x, int) and not isinstance(x, bool):
+        return str(x)
+    return f"{x:.6g}"
+
+
+# --------------------------------------------------------------------------
+# declarations
+# --------------------------------------------------------------------------
+@dataclass
+class Key:
+    """One case key.  Build it with :func:`key`."""
+
+    name: str
+    type: Any  # str, int, float, bool or FloatVector
+    default: Any
+    unit: str = "-"
+    doc: str = ""
+    choices: dict[Any, str] | None = None  # option -> one-line description
+    gt: float | None = None
+    ge: float | None = None
+    lt: float | None = None
+    le: float | None = None
+    pattern: str | None = None
+    pattern_doc: str = ""
+    only_3d: bool = False
+    path: str = ""  # full dotted path, set when the schema is assembled
+
+    # ---------------------------------------------------------------- type
+    @property
+    def type_name(self) -> str:
+        return _TYPE_NAMES.get(self.type, None) or str(self.type)
+
+    def expected_type(self) -> str:
+        """'a number (float) in m', 'an integer', ... for messages."""
+        unit = "" if self.unit == "-" else f" in {self.unit}"
+        if self.type is float:
+            return f"a number (float){unit}"
+        if self.type is int:
+            return "an integer"
+        if self.type is bool:
+            return "true or false"
+        if self.type is str:
+            return "a string in double quotes"
+        n = f"{self.type.length} " if self.type.length else ""
+        return f"an array of {n}numbers{unit}"
+
+    def type_word(self) -> str:
+        """'a number', 'an integer', ... (prefix of range expectations)."""
+        if self.type is int:
+            return "an integer"
+        if self.type is str:
+            return "a string of"
+        if isinstance(self.type, FloatVector):
+            return "numbers"
+        return "a number"
+
+    def coerce(self, value: Any) -> Any:
+        """Return ``value`` converted to this key's type or raise TypeMismatch.
+
+        Integers are accepted for floats (1 -> 1.0); floats are never accepted
+        for integers; booleans are never numbers.  The TypeMismatch text starts
+        with 'got <value>'.
+        """
+        t = self.type
+        got = f"got {describe_value(value)}"
+        if t is bool:
+            if isinstance(value, bool):
+                return value
+        elif t is str:
+            if isinstance(value, str):
+                return value
+        elif t is int:
+            if isinstance(value, int) and not isinstance(value, bool):
+                return value
+            if isinstance(value, float) and value.is_integer():
+                raise TypeMismatch(f"{got}; write {int(value)} (no decimal point)")
+        elif t is float:
+            if isinstance(value, int) and not isinstance(value, bool):
+                return float(value)
+            if isinstance(value, float):
+                if not math.isfinite(value):
+                    raise TypeMismatch(f"{got}; the value must be finite")
+                return value
+        elif isinstance(t, FloatVector):
+            if isinstance(value, (list, tuple)):
+                out = []
+                for item in value:
+                    if isinstance(item, bool) or not isinstance(item, (int, float)):
+                        raise TypeMismatch(f"{got}, whose element {describe_value(item)} is not a number")
+                    if not math.isfinite(item):
+                        raise TypeMismatch(f"{got}; all elements must be finite")
+                    out.append(float(item))
+                if t.length is not None and len(out) != t.length:
+                    raise TypeMismatch(f"{got} with {len(out)} elements; {t.length} are required")
+                return tuple(out)
+        hint = ""
+        if isinstance(value, str) and (t in (int, float) or isinstance(t, FloatVector)):
+            hint = "; write numbers without quotes"
+        elif isinstance(value, bool) and t in (int, float):
+            hint = "; true/false are not numbers"
+        raise TypeMismatch(f"{got}{hint}")
+
+    # ---------------------------------------------------------- constraints
+    def allowed(self, with_unit: bool = True) -> str:
+        """Human description of the allowed values ('> 0 m', '1 to 3', ...)."""
+        if self.choices is not None:
+            return ", ".join(format_value(c) for c in self.choices)
+        parts = []
+        lo = (">", self.gt) if self.gt is not None else (">=", self.ge) if self.ge is not None else None
+        hi = ("<", self.lt) if self.lt is not None else ("<=", self.le) if self.le is not None else None
+        if lo and hi and lo[0] == ">=" and hi[0] == "<=":
+            parts.append(f"{_num(lo[1])} to {_num(hi[1])}")
+        else:
+            if lo:
+                parts.append(f"{lo[0]} {_num(lo[1])}")
+            if hi:
+                parts.append(f"{hi[0]} {_num(hi[1])}")
+        if self.pattern is not None:
+            parts.append(self.pattern_doc or f"matching {self.pattern}")
+        if isinstance(self.type, FloatVector) and self.type.length:
+            parts.append(f"{self.type.length} elements")
+        text = " and ".join(parts)
+        if text and with_unit and self.unit != "-" and self.choices is None and self.pattern is None:
+            text += f" {self.unit}"
+        return text
+
+    def violation(self, value: Any) -> str | None:
+        """None if ``value`` (already coerced) satisfies the constraints, else
+        the expectation it breaks ('a number > 0 m')."""
+        if self.choices is not None:
+            return None if value in self.choices else "choice"
+        items = value if isinstance(value, tuple) else (value,)
+        for x in items:
+            if isinstance(x, (int, float)) and not isinstance(x, bool):
+                if (self.gt is not None and not x > self.gt) or (
+                    self.ge is not None and not x >= self.ge) or (
+                    self.lt is not None and not x < self.lt) or (
+                    self.le is not None and not x <= self.le):
+                    return self.allowed()
+        if self.pattern is not None and isinstance(value, str):
+            if not re.fullmatch(self.pattern, value):
+                return self.allowed()
+        return None
+
+
+def key(name: str, type_: Any, default: Any, unit: str = "-", doc: str = "", **constraints) -> Key:
+    """Declare a key.  ``constraints``: choices, gt, ge, lt, le, pattern,
+    pattern_doc, only_3d."""
+    choices = constraints.pop("choices", None)
+    if choices is not None and not isinstance(choices, dict):
+        choices = {c: "" for c in choices}
+    return Key(name, type_, default, unit, doc, choices=choices, **constraints)
+
+
+Rule = Callable[[Any], None]
+
+
+@dataclass
+class Section:
+    """A TOML table.  Build it with :func:`section`."""
+
+    name: str
+    doc: str
+    keys: dict[str, Key]
+    sections: dict[str, "Section"]
+    when: tuple[str, Any] | None = None  # (selector key path, option)
+    rules: tuple[Rule, ...] = ()
+    path: str = ""  # dotted path, "" for the root
+
+    @property
+    def title(self) -> str:
+        return f"[{self.path}]" if self.path else "the top level"
+
+    def names(self) -> list[str]:
+        return list(self.keys) + list(self.sections)
+
+
+def section(name: str, doc: str, *children: Key | Section, when: tuple[str, Any] | None = None,
+            rules: tuple[Rule, ...] | list[Rule] = ()) -> Section:
+    """Declare a table holding ``children`` (keys and sub-tables, in order).
+
+    ``when=("physics.viscosity", "artificial")`` makes the table apply only
+    when that key has that value (a method's parameter table, a generator's
+    geometry).  ``rules`` are cross-field checks run when the table applies.
+    """
+    keys: dict[str, Key] = {}
+    subs: dict[str, Section] = {}
+    for child in children:
+        target = keys if isinstance(child, Key) else subs
+        if child.name in keys or child.name in subs:
+            raise ValueError(f"schema: duplicate name {child.name!r} in section {name!r}")
+        target[child.name] = child
+    return Section(name, doc, keys, subs, when=when, rules=tuple(rules))
+
+
+# --------------------------------------------------------------------------
+# cross-field rules
+# --------------------------------------------------------------------------
+def _rule_dambreak_fits(v) -> None:
+    """The water column must fit inside the tank: column_width <= tank_length, column_height < tank_height, and in 3D column_depth <= tank_width."""
+    if v["dambreak.column_width"] > v["dambreak.tank_length"]:
+        v.fail(f"the water column is longer than the tank: {v.ref('dambreak.column_width')} is greater "
+               f"than {v.ref('dambreak.tank_length')}; the column stands against the left wall and "
+               f"must fit inside the tank", "dambreak.column_width", "dambreak.tank_length")
+    if v["dambreak.column_height"] >= v["dambreak.tank_height"]:
+        v.fail(f"the water column is not lower than the tank walls: {v.ref('dambreak.column_height')} "
+               f"must be less than {v.ref('dambreak.tank_height')}",
+               "dambreak.column_height", "dambreak.tank_height")
+    if v["case.dimensions"] == 3 and v["dambreak.column_depth"] > v["dambreak.tank_width"]:
+        v.fail(f"in this 3D case the water column is wider than the tank: "
+               f"{v.ref('dambreak.column_depth')} is greater than {v.ref('dambreak.tank_width')}",
+               "dambreak.column_depth", "dambreak.tank_width")
+
+
+def _check_resolved(v, paths: list[str]) -> None:
+    dx = v["resolution.dx"]
+    for p in paths:
+        n = v[p] / dx
+        if n < MIN_PARTICLES_ACROSS * (1.0 - 1e-9):
+            v.fail(f"{v.ref('resolution.dx')} is too coarse for the geometry: {v.ref(p)} is only "
+                   f"{n:.3g} particle spacings, at least {MIN_PARTICLES_ACROSS} are needed; use "
+                   f"resolution.dx <= {_num(v[p] / MIN_PARTICLES_ACROSS)} m", "resolution.dx", p)
+
+
+def _rule_dambreak_resolution(v) -> None:
+    """dx must resolve the water: column_width, column_height (and column_depth in 3D) must each span at least 4 particle spacings."""
+    paths = ["dambreak.column_width", "dambreak.column_height"]
+    if v["case.dimensions"] == 3:
+        paths.append("dambreak.column_depth")
+    _check_resolved(v, paths)
+
+
+def _rule_still_water_fits(v) -> None:
+    """The water must stay below the top of the walls: water_depth < tank_height."""
+    if v["still_water.water_depth"] >= v["still_water.tank_height"]:
+        v.fail(f"the water is not lower than the tank walls: {v.ref('still_water.water_depth')} must "
+               f"be less than {v.ref('still_water.tank_height')}",
+               "still_water.water_depth", "still_water.tank_height")
+
+
+def _rule_still_water_resolution(v) -> None:
+    """dx must resolve the water: water_depth, tank_length (and tank_width in 3D) must each span at least 4 particle spacings."""
+    paths = ["still_water.water_depth", "still_water.tank_length"]
+    if v["case.dimensions"] == 3:
+        paths.append("still_water.tank_width")
+    _check_resolved(v, paths)
+
+
+def min_wall_layers(h_factor: float) -> int:
+    """Fewest wall layers (of spacing dx) covering the kernel support 2h = 2*h_factor*dx.
+
+    This is also the number used when ``boundaries.layers = 0`` (auto).
+    """
+    return max(1, math.ceil(2.0 * h_factor - 1e-9))
+
+
+def _rule_wall_layers(v) -> None:
+    """With boundaries.layers > 0, the walls (layers * dx thick) must cover the kernel support 2h = 2 * h_factor * dx."""
+    layers = v["boundaries.layers"]
+    if layers == 0:
+        return
+    hf, dx = v["resolution.h_factor"], v["resolution.dx"]
+    need = min_wall_layers(hf)
+    if layers < need:
+        v.fail(f"walls thinner than the kernel support: {v.ref('boundaries.layers')} with "
+               f"{v.ref('resolution.dx')} gives walls {_num(layers * dx)} m thick, less than the kernel "
+               f"support 2h = {_num(2 * hf * dx)} m for {v.ref('resolution.h_factor')}; use at least "
+               f"{need} layers, or 0 to choose automatically", "boundaries.layers",
+               "resolution.dx", "resolution.h_factor")
+
+
+def _rule_output_interval(v) -> None:
+    """(warning) An output.interval longer than case.end_time writes only the initial frame."""
+    if v["output.interval"] > v["case.end_time"]:
+        v.warn(f"{v.ref('output.interval')} is longer than {v.ref('case.end_time')}: "
+               f"only the initial frame will be written")
+
+
+# --------------------------------------------------------------------------
+# THE schema
+# --------------------------------------------------------------------------
+SCHEMA = section(
+    "", "A pysphysics case file.",
+    section(
+        "case", "What is simulated and for how long.",
+        key("name", str, "dambreak_2d", doc="run name, used for the default output folder",
+            pattern=r"[A-Za-z0-9][A-Za-z0-9._-]*",
+            pattern_doc="letters, digits, '.', '_', '-' (not starting with '.', '_', '-')"),
+        key("generator", str, "dambreak", doc="which case generator builds the particles",
+            choices={"dambreak": "water column against the left wall of a tank, see [dambreak]",
+                     "still_water": "tank with water at rest (hydrostatic test), see [still_water]"}),
+        key("dimensions", int, 2, doc="number of space dimensions; vertical is the last coordinate",
+            choices={2: "x-z plane", 3: "x-y-z"}),
+        key("end_time", float, 1.5, "s", "simulated time to stop at", gt=0.0),
+    ),
+    section(
+        "dambreak",
+        "Geometry of generator \"dambreak\": a water column against the left wall of a tank "
+        "(Martin & Moyce 1952).",
+        key("tank_length", float, 4.0, "m", "inner length of the tank, along x", gt=0.0),
+        key("tank_height", float, 4.0, "m", "inner height of the tank walls, along z (vertical)", gt=0.0),
+        key("tank_width", float, 1.0, "m", "inner width of the tank, along y; 3D only", gt=0.0, only_3d=True),
+        key("column_width", float, 1.0, "m", "water column length along x, Martin & Moyce's a", gt=0.0),
+        key("column_height", float, 2.0, "m", "water column height, along z", gt=0.0),
+        key("column_depth", float, 1.0, "m", "water column extent along y, at most tank_width; 3D only",
+            gt=0.0, only_3d=True),
+        when=("case.generator", "dambreak"),
+        rules=[_rule_dambreak_fits, _rule_dambreak_resolution],
+    ),
+    section(
+        "still_water", "Geometry of generator \"still_water\": a tank with water at rest.",
+        key("tank_length", float, 1.0, "m", "inner length of the tank, along x", gt=0.0),
+        key("tank_height", float, 1.2, "m", "inner height of the tank walls, along z (vertical)", gt=0.0),
+        key("tank_width", float, 1.0, "m", "inner width of the tank, along y; 3D only", gt=0.0, only_3d=True),
+        key("water_depth", float, 0.6, "m", "depth of the water at rest", gt=0.0),
+        when=("case.generator", "still_water"),
+        rules=[_rule_still_water_fits, _rule_still_water_resolution],
+    ),
+    section(
+        "resolution", "Particle spacing and smoothing length.",
+        key("dx", float, 0.02, "m", "initial particle spacing", gt=0.0),
+        key("h_factor", float, 1.7, doc="smoothing length h = h_factor * dx", ge=1.0, le=3.0),
+    ),
+    section(
+        "fluid", "Weakly-compressible fluid (Tait equation of state) and gravity.",
+        key("rho0", float, 1000.0, "kg/m^3", "reference density", gt=0.0),
+        key("gamma", float, 7.0, doc="Tait exponent", gt=0.0),
+        key("c0_coefficient", float, 10.0,
+            doc="speed of sound c0 = c0_coefficient * sqrt(g * H), H = initial water height",
+            ge=1.0, le=100.0),
+        key("gravity", float, 9.81, "m/s^2", "magnitude of gravity, acting along -z, the last coordinate",
+            gt=0.0),
+    ),
+    section(
+        "physics", "SPH kernel and viscosity model.",
+        key("kernel", str, "wendland_c2", doc="smoothing kernel, support radius 2h",
+            choices={"wendland_c2": "Wendland (1995) C2 kernel",
+                     "cubic_spline": "Monaghan & Lattanzio (1985) cubic B-spline"}),
+        key("viscosity", str, "artificial", doc="viscosity model",
+            choices={"artificial": "Monaghan (1992) artificial viscosity, see [physics.artificial]",
+                     "none": "inviscid"}),
+        section(
+            "artificial", "Parameters of viscosity = \"artificial\" (Monaghan 1992).",
+            key("alpha", float, 0.05, doc="linear artificial viscosity coefficient", ge=0.0),
+            key("beta", float, 0.0, doc="quadratic artificial viscosity coefficient", ge=0.0),
+            when=("physics.viscosity", "artificial"),
+        ),
+    ),
+    section(
+        "time", "Time integration with a variable time step.",
+        key("integrator", str, "symplectic", doc="time integration scheme",
+            choices={"symplectic": "symplectic position-Verlet (Leimkuhler 1996), 2nd order",
+                     "verlet": "Verlet with periodic Euler steps, see [time.verlet]"}),
+        key("cfl", float, 0.2, doc="Courant number of the variable time step", gt=0.0, le=1.0),
+        key("dt_min", float, 1e-8, "s", "a time step below this is a collapse and stops the run", gt=0.0),
+        section(
+            "verlet", "Parameters of integrator = \"verlet\".",
+            key("euler_every", int, 40, doc="steps between the Euler steps of the Verlet scheme", ge=1),
+            when=("time.integrator", "verlet"),
+        ),
+    ),
+    section(
+        "boundaries", "Solid walls.",
+        key("model", str, "dynamic", doc="wall model",
+            choices={"dynamic": "dynamic boundary particles (Crespo et al. 2007)"}),
+        key("layers", int, 0, doc="wall particle layers; 0 = auto, enough to cover the kernel support 2h",
+            ge=0),
+        rules=[_rule_wall_layers],
+    ),
+    section(
+        "output", "Result files.",
+        key("directory", str, "",
+            doc="run folder; \"\" means runs/<case.name> relative to the current directory"),
+        key("interval", float, 0.05, "s", "simulated time between VTU frames", gt=0.0),
+        rules=[_rule_output_interval],
+    ),
+)
+
+
+# --------------------------------------------------------------------------
+# walking and self-check
+# --------------------------------------------------------------------------
+def iter_sections(root: Section = SCHEMA) -> Iterator[Section]:
+    """All sections depth-first, parents before children (root first)."""
+    yield root
+    for sub in root.sections.values():
+        yield from iter_sections(sub)
+
+
+def iter_keys(root: Section = SCHEMA) -> Iterator[Key]:
+    for sec in iter_sections(root):
+        yield from sec.keys.values()
+
+
+def find_key(path: str, root: Section = SCHEMA) -> Key | None:
+    *secs, name = path.split(".")
+    sec = find_section(".".join(secs), root)
+    return None if sec is None else sec.keys.get(name)
+
+
+def find_section(path: str, root: Section = SCHEMA) -> Section | None:
+    sec = root
+    for part in path.split(".") if path else []:
+        sec = sec.sections.get(part)
+        if sec is None:
+            return None
+    return sec
+
+
+#: attribute names of the Case object that sections must not shadow
+RESERVED_NAMES = frozenset({"source", "overrides", "warnings", "get", "to_dict", "to_toml",
+                            "with_overrides", "from_dict", "path"})
+
+
+def assemble(root: Section) -> Section:
+    """Set dotted paths and check the declarations are consistent."""
+
+    def walk(sec: Section, prefix: str) -> None:
+        sec.path = prefix
+        for k in sec.keys.values():
+            k.path = f"{prefix}.{k.name}" if prefix else k.name
+        for sub in sec.sections.values():
+            walk(sub, f"{prefix}.{sub.name}" if prefix else sub.name)
+
+    walk(root, "")
+    if root.keys:
+        raise ValueError("schema: keys must be inside a section")
+    for sec in iter_sections(root):
+        if sec.path and sec.path.split(".")[0] in RESERVED_NAMES:
+            raise ValueError(f"schema: section name {sec.name!r} is reserved")
+        for name in sec.names():
+            if not _NAME_RE.match(name):
+                raise ValueError(f"schema: {name!r} is not a bare lower-case TOML key")
+        for k in sec.keys.values():
+            try:
+                if k.coerce(k.default) != k.default or type(k.coerce(k.default)) is not type(k.default):
+                    raise TypeMismatch("default is not of the key's type")
+            except TypeMismatch as exc:
+                raise ValueError(f"schema: bad default for {k.path}: {exc}") from None
+            if k.violation(k.default) is not None:
+                raise ValueError(f"schema: default of {k.path} breaks its constraints")
+        if sec.when is not None:
+            sel = find_key(sec.when[0], root)
+            if sel is None or sel.choices is None or sec.when[1] not in sel.choices:
+                raise ValueError(f"schema: [{sec.path}] when={sec.when!r} is not a choice of a key")
+    return root
+
+
+assemble(SCHEMA)
+
+
+# --------------------------------------------------------------------------
+# reference documentation
+# --------------------------------------------------------------------------
+_INTRO = """\
+A case file is a [TOML](https://toml.io) file describing one simulation. Every key is
+optional: a missing key takes the default listed below. `Case.to_toml()` writes the
+resolved case (every key that applies, with its effective value) for the run folder; it
+loads back to the same case. The shipped examples are in `cases/`.
+
+Rules of the loader (`pysphysics.io.load_case`):
+
+* Unknown tables and keys are errors, with a "did you mean" suggestion.
+* Types are strict: an integer is accepted where a float is expected (`1` means `1.0`),
+  but a float where an integer is expected is an error, `true`/`false` are never numbers,
+  and numbers must not be quoted.
+* A table that belongs to an option that is not selected (for example `[still_water]`
+  when `case.generator = "dambreak"`, or `[time.verlet]` when `time.integrator =
+  "symplectic"`) is an error, because its values would silently do nothing. Exception:
+  when the option is switched on the command line with `--set` (e.g.
+  `--set case.generator=still_water`), the file's tables for the old option are ignored
+  and a warning is recorded in `Case.warnings`.
+* Keys marked *3D only* are accepted in a 2D case (so one file can switch with
+  `--set case.dimensions=3`) but are then not used; their own limits still apply.
+* `--set KEY=VALUE` overrides one key (full dotted path). VALUE is read as a TOML value
+  (`--set resolution.dx=0.01`, `--set time.verlet.euler_every=50`); text that is not
+  valid TOML, or any text given for a string key, is taken as a plain string, so
+  `--set physics.kernel=cubic_spline` needs no quotes. Overrides are validated exactly
+  like the file.
+* Vertical is the last coordinate (z); gravity acts along -z.
+"""
+
+
+def _md(text: str) -> str:
+    return text.replace("|", "\\|").replace("<", "&lt;")
+
+
+def reference_markdown(root: Section = SCHEMA) -> str:
+    """The case file reference (docs/case_reference.md), generated from the schema."""
+    out = [
+        "# Case file reference",
+        "",
+        "<!-- GENERATED from pysphysics/io/schema.py by "
+        "`python -m pysphysics.io.schema > docs/case_reference.md`; do not edit by hand. -->",
+        "",
+        _INTRO,
+    ]
+    for sec in iter_sections(root):
+        if not sec.path:
+            continue
+        out.append(f"## `[{sec.path}]`")
+        out.append("")
+        out.append(sec.doc)
+        if sec.when is not None:
+            out.append("")
+            out.append(f"Used only when `{sec.when[0]} = {format_value(sec.when[1])}`.")
+        out.append("")
+        if sec.keys:
+            out.append("| Key | Type | Unit | Default | Allowed | Description |")
+            out.append("|---|---|---|---|---|---|")
+            for k in sec.keys.values():
+                allowed = k.allowed(with_unit=False)
+                doc = k.doc[0].upper() + k.doc[1:] if k.doc else ""
+                if k.only_3d and "3D only" not in doc:
+                    doc += "; 3D only"
+                out.append(f"| `{k.name}` | {k.type_name} | {_md(k.unit)} | `{_md(format_value(k.default))}` "
+                           f"| {_md(allowed) or 'any'} | {_md(doc)} |")
+            out.append("")
+            for k in sec.keys.values():
+                if k.choices and any(k.choices.values()):
+                    out.append(f"Options of `{k.name}`:")
+                    out.append("")
+                    for opt, text in k.choices.items():
+                        out.append(f"* `{format_value(opt)}`: {text}" if text else f"* `{format_value(opt)}`")
+                    out.append("")
+    out.append("## Cross-field rules")
+    out.append("")
+    out.append("Checked after every key is valid on its own; a rule of a table applies only when")
+    out.append("the table is used.")
+    out.append("")
+    for sec in iter_sections(root):
+        for rule in sec.rules:
+            first = (rule.__doc__ or rule.__name__).strip().splitlines()[0]
+            out.append(f"* `[{sec.path}]`: {first}")
+    out.append("")
+    return "\n".join(out)
+
+
+if __name__ == "__main__":  # python -m pysphysics.io.schema > docs/case_reference.md
+    sys.stdout.write(reference_markdown())

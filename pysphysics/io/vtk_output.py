@@ -1,0 +1,401 @@
+"""Particle output for ParaView: one binary, zlib-compressed ``.vtu`` per output time plus a ``.pvd``.
+
+Layout of a run directory written by :class:`ParticleSeriesWriter`::
+
+    <run_dir>/particles.pvd                      collection: physical time -> file
+    <run_dir>/particles/particles_00000.vtu      frame 0
+    <run_dir>/particles/particles_00001.vtu      frame 1 ...
+
+Why this format (see ``shared/DESIGN.md``, "Output for ParaView"):
+
+* The ``.pvd`` ``timestep`` attribute is the *physical* time (SPHysics wrote the frame index, so
+  ParaView's time axis and any time-dependent filter were wrong). Times are written with ``repr`` so
+  they round-trip exactly.
+* The ``.pvd`` is rewritten atomically (temporary file in the same directory + ``os.replace``) after
+  every frame, and each ``.vtu`` is likewise written to a temporary name first, so a run killed at
+  any moment leaves a viewable series that only lists complete files.
+* Particles move, so every frame carries its own points (meshio's XDMF time series shares one
+  geometry over all steps and does not fit). One ``VTK_VERTEX`` cell per particle makes ParaView
+  render the points without a filter (a bare point cloud with no cells is invisible in "Surface").
+* The vertical is the **last** coordinate in this code. A 2D point ``(x, z)`` is written as
+  ``(x, 0, z)``: the zero is inserted in the *middle*, so ParaView shows the x–z plane upright
+  (gravity along -Z). Two-component vector arrays of a 2D run are padded the same way,
+  ``(vx, vz) -> (vx, 0, vz)``.
+* Floating-point data are stored as float32 by default (half the disk, ample for viewing; the
+  solver keeps float64), integers as int32 (int64 only if the values do not fit), booleans as uint8.
+* The XML is written directly (VTK XML format version 1.0, inline base64 "binary" data, zlib
+  compressed in 32 KiB blocks, ``header_type="UInt64"``): the layout ParaView's own writer uses,
+  readable by VTK/pyvista and meshio, with no dependency beyond numpy and the standard library.
+  Each ``.vtu`` also carries a ``TimeValue`` field array, so a single file opened alone in ParaView
+  still knows its time.
+
+Reference for the file format: "VTK File Formats", VTK User's Guide (Kitware), section on XML
+formats (``UnstructuredGrid``, ``Collection``) and the ``vtkZLibDataCompressor`` block header.
+"""
+
+from __future__ import annotations
+
+import base64
+import math
+import os
+import re
+import tempfile
+import xml.etree.ElementTree as ET
+import zlib
+from pathlib import Path
+from typing import Iterable, Mapping, Sequence
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+__all__ = ["ParticleSeriesWriter", "read_pvd", "write_vtu", "pad_to_3d"]
+
+VTK_VERTEX = 1
+_BLOCK_SIZE = 32768  # uncompressed bytes per zlib block (VTK's default)
+
+_VTK_TYPE_NAMES = {
+    np.dtype("<f4"): "Float32",
+    np.dtype("<f8"): "Float64",
+    np.dtype("<i4"): "Int32",
+    np.dtype("<i8"): "Int64",
+    np.dtype("<u1"): "UInt8",
+}
+
+
+# --------------------------------------------------------------------------------------------------
+# helpers
+# --------------------------------------------------------------------------------------------------
+def pad_to_3d(values: np.ndarray) -> np.ndarray:
+    """Return an ``(N, 3)`` copy of ``(N, 2)`` data ``(x, z)`` as ``(x, 0, z)``; ``(N, 3)`` unchanged.
+
+    The zero goes in the middle because the vertical is the last coordinate in pysphysics: a 2D run
+    lives in the x–z plane, and ParaView must show it upright with gravity along -Z.
+    """
+    values = np.asarray(values)
+    if values.ndim != 2 or values.shape[1] not in (2, 3):
+        raise ValueError(f"expected an (N, 2) or (N, 3) array, got shape {values.shape}")
+    if values.shape[1] == 3:
+        return values
+    out = np.zeros((values.shape[0], 3), dtype=values.dtype)
+    out[:, 0] = values[:, 0]
+    out[:, 2] = values[:, 1]
+    return out
+
+
+def _disk_array(values: np.ndarray, float_dtype: np.dtype) -> np.ndarray:
+    """Convert to the little-endian dtype stored on disk (floats -> float_dtype, ints -> int32)."""
+    values = np.asarray(values)
+    kind = values.dtype.kind
+    if kind == "b":
+        return np.ascontiguousarray(values, dtype="<u1")
+    if kind in "iu":
+        if values.size == 0 or (
+            values.min() >= np.iinfo(np.int32).min and values.max() <= np.iinfo(np.int32).max
+        ):
+            return np.ascontiguousarray(values, dtype="<i4")
+        if values.max() > np.iinfo(np.int64).max:
+            raise ValueError("integer array does not fit in int64")
+        return np.ascontiguousarray(values, dtype="<i8")
+    if kind == "f":
+        return np.ascontiguousarray(values, dtype=float_dtype)
+    raise TypeError(f"unsupported array dtype {values.dtype} (use float, int or bool)")
+
+
+def _encode_zlib(values: np.ndarray, level: int) -> str:
+    """Inline "binary" payload of a compressed VTK XML DataArray (UInt64 header).
+
+    Header = [number of blocks, uncompressed block size, uncompressed size of the last block,
+    compressed size of each block], base64-encoded on its own, followed by the base64 of the
+    concatenated compressed blocks (this is what vtkXMLWriter produces and vtkXMLReader expects).
+    """
+    raw = values.tobytes()
+    n = len(raw)
+    blocks = [zlib.compress(raw[i : i + _BLOCK_SIZE], level) for i in range(0, n, _BLOCK_SIZE)]
+    last = n - (len(blocks) - 1) * _BLOCK_SIZE if blocks else 0
+    header = np.array([len(blocks), _BLOCK_SIZE, last] + [len(b) for b in blocks], dtype="<u8")
+    return (
+        base64.b64encode(header.tobytes()).decode("ascii")
+        + base64.b64encode(b"".join(blocks)).decode("ascii")
+    )
+
+
+def _data_array(name: str | None, values: np.ndarray, level: int, indent: str, tuples: bool = False) -> str:
+    ncomp = 1 if values.ndim == 1 else values.shape[1]
+    attrs = f'type="{_VTK_TYPE_NAMES[values.dtype]}"'
+    if name is not None:
+        attrs += f" Name={quoteattr(name)}"
+    if ncomp != 1:
+        attrs += f' NumberOfComponents="{ncomp}"'
+    if tuples:
+        attrs += f' NumberOfTuples="{values.shape[0]}"'
+    attrs += ' format="binary"'
+    return f"{indent}<DataArray {attrs}>{_encode_zlib(values, level)}</DataArray>\n"
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` so that readers see either the old or the new file, never half."""
+    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+# --------------------------------------------------------------------------------------------------
+# single file
+# --------------------------------------------------------------------------------------------------
+def write_vtu(
+    path: str | os.PathLike,
+    points: np.ndarray,
+    arrays: Mapping[str, np.ndarray] | None = None,
+    *,
+    time: float | None = None,
+    float_dtype=np.float32,
+    compression_level: int = 6,
+) -> Path:
+    """Write one particle frame as a binary, zlib-compressed VTK ``.vtu`` (atomically).
+
+    ``points`` is ``(N, 2)`` — ``(x, z)``, written as ``(x, 0, z)`` — or ``(N, 3)``. ``arrays`` maps
+    names to ``(N,)`` or ``(N, D)`` point arrays; in a 2D run ``(N, 2)`` arrays are padded to
+    ``(N, 3)`` like the points. ``time`` (if given) is stored as the ``TimeValue`` field array.
+    """
+    path = Path(path)
+    float_dtype = np.dtype(float_dtype).newbyteorder("<")
+    if float_dtype not in (np.dtype("<f4"), np.dtype("<f8")):
+        raise ValueError("float_dtype must be float32 or float64")
+    pts = np.asarray(points)
+    if pts.ndim != 2 or pts.shape[1] not in (2, 3):
+        raise ValueError(f"points must have shape (N, 2) or (N, 3), got {pts.shape}")
+    if pts.dtype.kind not in "fiu":
+        raise TypeError(f"points must be numeric, got dtype {pts.dtype}")
+    two_d = pts.shape[1] == 2
+    n = pts.shape[0]
+    pts3 = _disk_array(pad_to_3d(pts).astype(np.float64, copy=False), float_dtype)
+
+    level = int(compression_level)
+    lines = [
+        '<?xml version="1.0"?>\n',
+        '<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" '
+        'header_type="UInt64" compressor="vtkZLibDataCompressor">\n',
+        "  <UnstructuredGrid>\n",
+    ]
+    if time is not None:
+        lines.append("    <FieldData>\n")
+        lines.append(_data_array("TimeValue", np.array([float(time)], dtype="<f8"), level, "      ", True))
+        lines.append("    </FieldData>\n")
+    lines.append(f'    <Piece NumberOfPoints="{n}" NumberOfCells="{n}">\n')
+
+    point_data = []
+    scalars = vectors = None
+    for name, values in (arrays or {}).items():
+        v = np.asarray(values)
+        if v.ndim not in (1, 2) or v.shape[0] != n:
+            raise ValueError(f"array {name!r} has shape {v.shape}; expected ({n},) or ({n}, D)")
+        if v.ndim == 2 and v.shape[1] == 1:
+            v = v[:, 0]
+        if two_d and v.ndim == 2 and v.shape[1] == 2:
+            v = pad_to_3d(v)
+        v = _disk_array(v, float_dtype)
+        if v.ndim == 1 and scalars is None and v.dtype.kind == "f":
+            scalars = name
+        if v.ndim == 2 and v.shape[1] == 3 and vectors is None:
+            vectors = name
+        point_data.append(_data_array(name, v, level, "        "))
+    active = ""
+    if scalars is not None:
+        active += f" Scalars={quoteattr(scalars)}"
+    if vectors is not None:
+        active += f" Vectors={quoteattr(vectors)}"
+    lines.append(f"      <PointData{active}>\n")
+    lines.extend(point_data)
+    lines.append("      </PointData>\n")
+
+    lines.append("      <Points>\n")
+    lines.append(_data_array("Points", pts3, level, "        "))
+    lines.append("      </Points>\n")
+
+    idx_dtype = "<i4" if n < np.iinfo(np.int32).max else "<i8"
+    lines.append("      <Cells>\n")
+    lines.append(_data_array("connectivity", np.arange(n, dtype=idx_dtype), level, "        "))
+    lines.append(_data_array("offsets", np.arange(1, n + 1, dtype=idx_dtype), level, "        "))
+    lines.append(_data_array("types", np.full(n, VTK_VERTEX, dtype="<u1"), level, "        "))
+    lines.append("      </Cells>\n")
+    lines.append("    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    _atomic_write_text(path, "".join(lines))
+    return path
+
+
+# --------------------------------------------------------------------------------------------------
+# PVD collection
+# --------------------------------------------------------------------------------------------------
+def read_pvd(pvd_path: str | os.PathLike) -> list[tuple[float, Path]]:
+    """Return ``[(time, absolute path of the dataset file), ...]`` from a ``.pvd`` collection.
+
+    Entries are returned in file order; relative ``file`` attributes are resolved against the
+    directory holding the ``.pvd`` (as ParaView does).
+    """
+    pvd_path = Path(pvd_path)
+    out = []
+    for t, name in _read_pvd_raw(pvd_path):
+        f = Path(name)
+        out.append((t, f if f.is_absolute() else pvd_path.parent / f))
+    return out
+
+
+def _read_pvd_raw(pvd_path: Path) -> list[tuple[float, str]]:
+    root = ET.parse(pvd_path).getroot()
+    if root.tag != "VTKFile" or root.get("type") != "Collection":
+        raise ValueError(f"{pvd_path} is not a VTK Collection (.pvd) file")
+    return [(float(ds.get("timestep", "0")), ds.get("file", "")) for ds in root.iter("DataSet")]
+
+
+def _pvd_text(entries: Sequence[tuple[float, str]]) -> str:
+    lines = [
+        '<?xml version="1.0"?>\n',
+        '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n',
+        "  <Collection>\n",
+    ]
+    for t, f in entries:
+        lines.append(f'    <DataSet timestep="{t!r}" group="" part="0" file={quoteattr(f)}/>\n')
+    lines.append("  </Collection>\n</VTKFile>\n")
+    return "".join(lines)
+
+
+class ParticleSeriesWriter:
+    """Write a particle time series for ParaView: ``<run_dir>/<name>.pvd`` + ``particles/*.vtu``.
+
+    >>> w = ParticleSeriesWriter("runs/dambreak")                       # doctest: +SKIP
+    >>> w.write(0.0, pos, {"Velocity": vel, "Pressure": p, "Density": rho,
+    ...                    "Mass": m, "Type": kind, "Id": pid})       # doctest: +SKIP
+
+    Every :meth:`write` stores frame ``<run_dir>/particles/<name>_NNNNN.vtu`` (``NNNNN`` = frame
+    counter, starting at ``start_frame``) and then atomically rewrites the ``.pvd`` listing all
+    frames so far, with ``timestep`` = physical time and paths relative to ``run_dir``. Times must
+    increase strictly from frame to frame.
+
+    Restarting a series: :meth:`reopen` reads an existing ``.pvd``, keeps the frames up to the
+    restart time and continues the numbering after them; or pass ``start_frame`` and ``existing``
+    (``[(time, file), ...]``, files absolute or relative to ``run_dir``) yourself. A fresh writer
+    (no ``existing``) starts a new series: its first write replaces any old ``.pvd`` of that name
+    (old ``.vtu`` files are overwritten frame by frame, never deleted).
+
+    Parameters: ``float_dtype`` (float32 default, or float64) is the on-disk float precision;
+    ``compression_level`` is the zlib level (1 fastest … 9 smallest).
+    """
+
+    def __init__(
+        self,
+        run_dir: str | os.PathLike,
+        name: str = "particles",
+        *,
+        start_frame: int = 0,
+        existing: Iterable[tuple[float, str | os.PathLike]] = (),
+        subdir: str = "particles",
+        float_dtype=np.float32,
+        compression_level: int = 6,
+    ):
+        if not re.fullmatch(r"[A-Za-z0-9_.\-]+", name):
+            raise ValueError(f"series name {name!r} must be a plain file-name stem")
+        self.run_dir = Path(run_dir)
+        self.name = name
+        self.subdir = subdir
+        self.float_dtype = np.dtype(float_dtype)
+        self.compression_level = int(compression_level)
+        self.frame = int(start_frame)
+        if self.frame < 0:
+            raise ValueError("start_frame must be >= 0")
+        self._entries: list[tuple[float, str]] = []
+        for t, f in existing:
+            self._entries.append((float(t), self._relative(Path(f))))
+        times = [t for t, _ in self._entries]
+        if any(b <= a for a, b in zip(times, times[1:])):
+            raise ValueError("existing frames must have strictly increasing times")
+        (self.run_dir / self.subdir).mkdir(parents=True, exist_ok=True)
+
+    # -- restart ---------------------------------------------------------------------------------
+    @classmethod
+    def reopen(
+        cls,
+        run_dir: str | os.PathLike,
+        name: str = "particles",
+        *,
+        restart_time: float | None = None,
+        **kwargs,
+    ) -> "ParticleSeriesWriter":
+        """Continue the series in ``<run_dir>/<name>.pvd`` (a fresh writer if there is none).
+
+        Frames with time greater than ``restart_time`` (e.g. written after the checkpoint the run
+        restarts from) are dropped from the collection; numbering resumes after the highest frame
+        number kept, so new frames overwrite the dropped files.
+        """
+        run_dir = Path(run_dir)
+        pvd = run_dir / f"{name}.pvd"
+        if not pvd.exists():
+            return cls(run_dir, name, **kwargs)
+        entries = _read_pvd_raw(pvd)  # files as written: relative to run_dir (or absolute)
+        if restart_time is not None:
+            entries = [(t, f) for t, f in entries if t <= restart_time]
+        pat = re.compile(re.escape(name) + r"_(\d+)\.vtu$")
+        numbers = [int(m.group(1)) for _, f in entries if (m := pat.search(f))]
+        start = max(numbers) + 1 if numbers else len(entries)
+        return cls(run_dir, name, start_frame=start, existing=entries, **kwargs)
+
+    # -- properties ------------------------------------------------------------------------------
+    @property
+    def pvd_path(self) -> Path:
+        return self.run_dir / f"{self.name}.pvd"
+
+    @property
+    def frames(self) -> list[tuple[float, Path]]:
+        """``[(time, absolute path), ...]`` of the frames listed in the collection."""
+        return [(t, self.run_dir / f) for t, f in self._entries]
+
+    @property
+    def last_time(self) -> float | None:
+        return self._entries[-1][0] if self._entries else None
+
+    def _relative(self, f: Path) -> str:
+        """Path string for the .pvd: relative to run_dir when possible (relative input = as is)."""
+        if f.is_absolute():
+            for base in (self.run_dir.absolute(), self.run_dir.resolve()):
+                try:
+                    return f.relative_to(base).as_posix()
+                except ValueError:
+                    pass
+        return f.as_posix()
+
+    # -- writing ---------------------------------------------------------------------------------
+    def write(self, time: float, points: np.ndarray, arrays: Mapping[str, np.ndarray]) -> Path:
+        """Write one frame at physical ``time`` (s) and rewrite the ``.pvd``; return the ``.vtu`` path.
+
+        ``points``: ``(N, 2)`` (x, z) or ``(N, 3)``; ``arrays``: name -> ``(N,)`` or ``(N, D)``.
+        The solver passes ``Velocity``, ``Pressure``, ``Density``, ``Mass``, ``Type``, ``Id``.
+        """
+        time = float(time)
+        if not math.isfinite(time):
+            raise ValueError(f"time must be finite, got {time}")
+        if self._entries and time <= self._entries[-1][0]:
+            raise ValueError(
+                f"time {time!r} is not after the last frame's time {self._entries[-1][0]!r}; "
+                "to restart a series use ParticleSeriesWriter.reopen(run_dir, restart_time=...)"
+            )
+        rel = f"{self.subdir}/{self.name}_{self.frame:05d}.vtu"
+        path = write_vtu(
+            self.run_dir / rel,
+            points,
+            arrays,
+            time=time,
+            float_dtype=self.float_dtype,
+            compression_level=self.compression_level,
+        )
+        self._entries.append((time, rel))
+        self.frame += 1
+        _atomic_write_text(self.pvd_path, _pvd_text(self._entries))
+        return path

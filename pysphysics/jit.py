@@ -1,0 +1,102 @@
+"""The one place that holds the numba compilation flags.
+
+Measured on the target machines (see ``shared/NUMBA_NOTES.md``): the pair loop only vectorises with
+``fastmath`` and ``error_model="numpy"``, and a max-reduction written with LLVM's ``maxnum``
+intrinsic (numba's ``max`` is a compare+select the vectoriser refuses). Every compiled function is
+cached on disk so that a second run starts in seconds.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numba
+from llvmlite import ir
+from numba.core import cgutils, types
+from numba.extending import intrinsic
+
+#: Flags for serial kernels (sorting, integration, reductions).
+SERIAL = dict(cache=True, nogil=True, fastmath=True, error_model="numpy")
+#: Flags for the parallel pair loop (``prange`` over particles, no atomics).
+PARALLEL = dict(cache=True, nogil=True, fastmath=True, error_model="numpy", parallel=True)
+#: Flags for checks that must see NaN/Inf (fastmath would let LLVM assume they never occur).
+GUARD = dict(cache=True, nogil=True, error_model="numpy")
+#: Flags for small inlined helpers (kernels, equation-of-state terms, pair terms).
+INLINE = dict(cache=True, fastmath=True, error_model="numpy", inline="always")
+
+
+@intrinsic
+def fmax(typingctx, a, b):
+    """``max(a, b)`` lowered to ``llvm.maxnum`` so reductions over it vectorise."""
+    if not (isinstance(a, types.Float) and a == b):
+        return None
+    sig = a(a, b)
+
+    def codegen(context, builder, signature, args):
+        lty = context.get_value_type(signature.return_type)
+        fnty = ir.FunctionType(lty, [lty, lty])
+        name = "llvm.maxnum.f64" if lty == ir.DoubleType() else "llvm.maxnum.f32"
+        fn = cgutils.get_or_insert_function(builder.module, fnty, name)
+        return builder.call(fn, args)
+
+    return sig, codegen
+
+
+@intrinsic
+def fmin(typingctx, a, b):
+    """``min(a, b)`` lowered to ``llvm.minnum`` (vectorisable, see :func:`fmax`)."""
+    if not (isinstance(a, types.Float) and a == b):
+        return None
+    sig = a(a, b)
+
+    def codegen(context, builder, signature, args):
+        lty = context.get_value_type(signature.return_type)
+        fnty = ir.FunctionType(lty, [lty, lty])
+        name = "llvm.minnum.f64" if lty == ir.DoubleType() else "llvm.minnum.f32"
+        fn = cgutils.get_or_insert_function(builder.module, fnty, name)
+        return builder.call(fn, args)
+
+    return sig, codegen
+
+
+class Specialised:
+    """A numba function specialised on leading compile-time constants (its ``literally`` arguments).
+
+    Calling a function that uses ``numba.literally`` through its dispatcher re-runs type inference
+    on every call (~30 ms for the pair loop) before it finds the literal specialisation. This
+    compiles the specialisation once (from the on-disk cache when present) for the types of the
+    first call's arguments and then calls it directly.
+    """
+
+    def __init__(self, dispatcher, *constants):
+        self.dispatcher = dispatcher
+        self.constants = constants
+        self._entry = None
+        self._types = None
+
+    def __call__(self, *args):
+        if self._entry is None:
+            self._types = tuple(numba.typeof(a) for a in args)
+            sig = tuple(types.literal(c) for c in self.constants) + self._types
+            self.dispatcher.compile(sig)
+            self._entry = self.dispatcher.get_overload(sig)
+        return self._entry(*self.constants, *args)
+
+
+def set_threads(n: int | None) -> int:
+    """Set the number of numba threads (``None`` keeps the default); returns the number in use."""
+    if n is not None:
+        if n < 1 or n > numba.config.NUMBA_NUM_THREADS:
+            raise ValueError(
+                f"--threads {n}: expected 1..{numba.config.NUMBA_NUM_THREADS} (cores available to numba)"
+            )
+        numba.set_num_threads(n)
+    return numba.get_num_threads()
+
+
+def threading_layer() -> str:
+    """The numba threading layer in use (known only after a parallel function has run)."""
+    try:
+        return numba.threading_layer()
+    except ValueError:
+        return os.environ.get("NUMBA_THREADING_LAYER", "default")

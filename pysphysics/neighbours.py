@@ -1,0 +1,156 @@
+"""Cell-linked list with particles sorted by cell (counting sort), as in DualSPHysics.
+
+The domain is cut into cubic cells of side 2h (the kernel support), numbered x fastest:
+``c = cx + ncx (cy + ncy cz)`` (2D: ``c = cx + ncx cz``). Particles of each block (fluid, boundary)
+are stored in cell order, so the neighbours of a particle in one row of three adjacent cells
+(``cx-1..cx+1`` at fixed y, z) form ONE contiguous index range ``start[c_lo] .. start[c_hi + 1]``.
+The pair loop then runs 3 (2D) or 9 (3D) long streaming loops per particle, with no pair list and no
+atomics.
+
+Particles outside the grid are clamped into the border cells. Clamping is monotone and never
+increases the cell distance between two particles, so no neighbour is lost, only a little work is
+wasted on far particles (which the guards of the solver report anyway).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .jit import INLINE, SERIAL
+
+
+@njit(**SERIAL)
+def _cell_of(pos, i, origin, inv_cell, ncell, dim):
+    c = 0
+    stride = 1
+    for d in range(dim):
+        k = int(np.floor((pos[d, i] - origin[d]) * inv_cell))
+        k = min(max(k, 0), ncell[d] - 1)
+        c += k * stride
+        stride *= ncell[d]
+    return c
+
+
+@njit(**INLINE)
+def row_range(c, row, ncell, dim, start):
+    """Index range ``(j0, j1)`` of the particles in row ``row`` of the cells around cell ``c``.
+
+    A row is the three cells ``cx-1..cx+1`` at one (y, z) offset: ``row`` runs over 0..2 in 2D
+    (z offset ``row - 1``) and 0..8 in 3D (y offset ``row % 3 - 1``, z offset ``row // 3 - 1``).
+    Rows outside the grid give an empty range.
+    """
+    ncx = ncell[0]
+    cx = c % ncx
+    rest = c // ncx
+    if dim == 2:
+        oz = rest + row - 1
+        if oz < 0 or oz >= ncell[1]:
+            return 0, 0
+        base = oz * ncx
+    else:
+        ncy = ncell[1]
+        oy = rest % ncy + row % 3 - 1
+        oz = rest // ncy + row // 3 - 1
+        if oy < 0 or oy >= ncy or oz < 0 or oz >= ncell[2]:
+            return 0, 0
+        base = (oz * ncy + oy) * ncx
+    lo = base + max(cx - 1, 0)
+    hi = base + min(cx + 1, ncx - 1)
+    return start[lo], start[hi + 1]
+
+
+@njit(**SERIAL)
+def counting_sort_block(pos, lo, hi, origin, inv_cell, ncell, cell, start, order, count):
+    """Counting sort of particles ``lo..hi-1`` by cell.
+
+    Writes ``order`` (block-relative source index for each sorted slot), ``start`` (global index of
+    the first particle of each cell; ``start[ncells]`` = hi) and ``cell`` for the sorted slots.
+    """
+    dim = pos.shape[0]
+    ncells = count.size
+    count[:] = 0
+    m = hi - lo
+    tmp = np.empty(m, dtype=np.int64)
+    for k in range(m):
+        c = _cell_of(pos, lo + k, origin, inv_cell, ncell, dim)
+        tmp[k] = c
+        count[c] += 1
+    acc = lo
+    for c in range(ncells):
+        start[c] = acc
+        acc += count[c]
+        count[c] = start[c] - lo  # reuse as the insertion cursor (block-relative)
+    start[ncells] = hi
+    for k in range(m):
+        c = tmp[k]
+        slot = count[c]
+        order[slot] = k
+        cell[lo + slot] = c
+        count[c] = slot + 1
+
+
+@njit(**SERIAL)
+def permute_scalar(a, lo, order, buf):
+    m = order.size
+    for k in range(m):
+        buf[k] = a[lo + order[k]]
+    for k in range(m):
+        a[lo + k] = buf[k]
+
+
+@njit(**SERIAL)
+def permute_vector(a, lo, order, buf):
+    for d in range(a.shape[0]):
+        permute_scalar(a[d], lo, order, buf)
+
+
+class CellList:
+    """Cell grid over a fixed box and the per-block cell ranges of the sorted particles.
+
+    Parameters
+    ----------
+    lower, upper : bounds of the box the particles are expected in (m); cells outside it are
+        clamped, see module docstring.
+    cell_size : side of a cell (m), at least the kernel support 2h.
+    """
+
+    def __init__(self, lower, upper, cell_size: float):
+        lower = np.asarray(lower, dtype=np.float64)
+        upper = np.asarray(upper, dtype=np.float64)
+        if cell_size <= 0:
+            raise ValueError("cell_size must be positive")
+        self.dim = lower.size
+        self.cell_size = float(cell_size)
+        self.origin = lower.copy()
+        self.ncell = np.maximum(np.ceil((upper - lower) / cell_size).astype(np.int64), 1)
+        self.ncells = int(np.prod(self.ncell))
+        self.inv_cell = 1.0 / self.cell_size
+        self.fluid_start = np.zeros(self.ncells + 1, dtype=np.int64)
+        self.boundary_start = np.zeros(self.ncells + 1, dtype=np.int64)
+        self._count = np.zeros(self.ncells, dtype=np.int64)
+        self.cell = np.zeros(0, dtype=np.int64)
+
+    def sort(self, particles, fluid=True, boundary=False):
+        """Sort the fluid and/or boundary block of ``particles`` by cell, permuting every array."""
+        n, nf = particles.n, particles.n_fluid
+        if self.cell.size != n:
+            self.cell = np.zeros(n, dtype=np.int64)
+            boundary = True
+        blocks = []
+        if fluid:
+            blocks.append((0, nf, self.fluid_start))
+        if boundary:
+            blocks.append((nf, n, self.boundary_start))
+        for lo, hi, start in blocks:
+            order = np.empty(hi - lo, dtype=np.int64)
+            counting_sort_block(
+                particles.pos, lo, hi, self.origin, self.inv_cell, self.ncell, self.cell, start,
+                order, self._count,
+            )
+            buf = np.empty(hi - lo)
+            ibuf = np.empty(hi - lo, dtype=np.int64)
+            for a in particles.vector_arrays():
+                permute_vector(a, lo, order, buf)
+            for a in particles.scalar_arrays():
+                permute_scalar(a, lo, order, ibuf if a.dtype == np.int64 else buf)

@@ -1,0 +1,217 @@
+"""The one place that composes the physics a case asks for into the fused pair loop.
+
+:class:`Scheme` turns the case's readable choices (kernel, viscosity, ...) into compile-time
+constants of :func:`pair_rates`. numba specialises the loop on them (``numba.literally``), so a term
+a case does not select is removed by the compiler: it costs nothing at run time. Each specialisation
+is cached on disk.
+
+Equations (WCSPH, Monaghan 1992/1994; dynamic boundaries of Crespo et al. 2007):
+
+    d rho_i/dt = sum_j m_j v_ij . grad_i W_ij
+    d v_i/dt   = - sum_j m_j (P_i/rho_i^2 + P_j/rho_j^2 + Pi_ij) grad_i W_ij + g
+
+Fluid particles gather from fluid and boundary particles; boundary particles gather only from fluid
+particles (their density evolves, they do not move, boundary-boundary pairs are never visited).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import literally, njit, prange
+
+from .jit import GUARD, PARALLEL, Specialised, fmax
+from .kernels import KERNELS, SUPPORT_RADIUS, kernel_gradient, kernel_normalisation
+from .neighbours import row_range
+from .terms import VISCOSITIES, artificial_viscosity, continuity_term, pressure_term
+
+
+@dataclass(frozen=True)
+class Scheme:
+    """The physics of one run, fixed before the first step."""
+
+    dim: int
+    kernel: str
+    viscosity: str
+    h: float
+    alpha: float = 0.0  # artificial viscosity alpha
+    beta: float = 0.0  # artificial viscosity beta
+
+    def __post_init__(self):
+        if self.kernel not in KERNELS:
+            raise ValueError(f"unknown kernel {self.kernel!r}")
+        if self.viscosity not in VISCOSITIES:
+            raise ValueError(f"unknown viscosity {self.viscosity!r}")
+
+    @property
+    def kernel_id(self) -> int:
+        return KERNELS[self.kernel]
+
+    @property
+    def viscosity_id(self) -> int:
+        return VISCOSITIES[self.viscosity]
+
+    @property
+    def kernel_alpha(self) -> float:
+        return kernel_normalisation(self.kernel, self.h, self.dim)
+
+    @property
+    def support(self) -> float:
+        return SUPPORT_RADIUS * self.h
+
+    def terms(self) -> list[str]:
+        """Human-readable list of the terms compiled into the pair loop."""
+        out = [f"kernel: {self.kernel} (support {SUPPORT_RADIUS:g} h)", "continuity (density rate)",
+               "pressure gradient (symmetric P/rho^2)"]
+        if self.viscosity == "artificial":
+            out.append(f"artificial viscosity (Monaghan; alpha={self.alpha:g}, beta={self.beta:g})")
+        out.append("gravity")
+        return out
+
+    def rates(self, particles, cells, p_over_rho2, sound, drho, acc, visc_max, gravity):
+        """Evaluate d rho/dt (all particles) and d v/dt (fluid) into ``drho`` and ``acc``."""
+        loop = self.__dict__.get("_loop")
+        if loop is None:
+            loop = Specialised(pair_rates, self.kernel_id, self.viscosity_id, self.dim)
+            object.__setattr__(self, "_loop", loop)
+        loop(
+            particles.pos, particles.vel, particles.rho, particles.mass, p_over_rho2, sound,
+            particles.n_fluid, cells.cell, cells.ncell, cells.fluid_start, cells.boundary_start,
+            self.h, self.kernel_alpha, 0.01 * self.h * self.h, self.alpha, self.beta, gravity,
+            drho, acc, visc_max,
+        )
+
+
+@njit(**PARALLEL)
+def pair_rates(kernel_id, viscosity_id, dim, pos, vel, rho, mass, p_over_rho2, sound, n_fluid,
+               cell, ncell, fluid_start, boundary_start, h, kernel_alpha, eta2, visc_alpha,
+               visc_beta, gravity, drho, acc, visc_max):
+    """Fused gather loop: one pass over the neighbours of every particle, no atomics.
+
+    Writes ``drho[i]`` for every particle, ``acc[:, i]`` (gravity included) for fluid particles and
+    ``visc_max[i] = max_j |v_ij . r_ij| / (r_ij^2 + eta^2)`` for the viscous time-step condition.
+    """
+    kernel_id = literally(kernel_id)
+    viscosity_id = literally(viscosity_id)
+    dim = literally(dim)
+    n = rho.size
+    support2 = (2.0 * h) ** 2
+    inv_h = 1.0 / h
+    nrows = 3 ** (dim - 1)
+    x = pos[0]
+    y = pos[1]
+    z = pos[dim - 1]
+    vx = vel[0]
+    vy = vel[1]
+    vz = vel[dim - 1]
+    for i in prange(n):
+        xi = x[i]
+        yi = y[i]
+        zi = z[i]
+        vxi = vx[i]
+        vyi = vy[i]
+        vzi = vz[i]
+        rhoi = rho[i]
+        pri = p_over_rho2[i]
+        ci = sound[i]
+        c = cell[i]
+        ar = 0.0
+        ax = 0.0
+        ay = 0.0
+        az = 0.0
+        vmax = 0.0
+        nblocks = 2 if i < n_fluid else 1
+        for blk in range(nblocks):
+            start = fluid_start if blk == 0 else boundary_start
+            for row in range(nrows):
+                j0, j1 = row_range(c, row, ncell, dim, start)
+                for j in range(np.uint64(j0), np.uint64(j1)):
+                    dx = xi - x[j]
+                    dz = zi - z[j]
+                    r2 = dx * dx + dz * dz
+                    if dim == 3:
+                        dy = yi - y[j]
+                        r2 += dy * dy
+                    if r2 < support2:
+                        q = np.sqrt(r2) * inv_h
+                        f = kernel_gradient(kernel_id, q, kernel_alpha, h)
+                        dvx = vxi - vx[j]
+                        dvz = vzi - vz[j]
+                        vdotr = dvx * dx + dvz * dz
+                        if dim == 3:
+                            dvy = vyi - vy[j]
+                            vdotr += dvy * dy
+                        mj = mass[j]
+                        ar += continuity_term(mj, vdotr, f)
+                        coef = pressure_term(pri, p_over_rho2[j])
+                        if viscosity_id == 1:
+                            coef += artificial_viscosity(vdotr, r2, h, eta2, ci, sound[j], rhoi,
+                                                         rho[j], visc_alpha, visc_beta)
+                        vmax = fmax(vmax, abs(vdotr) / (r2 + eta2))
+                        s = -mj * coef * f
+                        ax += s * dx
+                        az += s * dz
+                        if dim == 3:
+                            ay += s * dy
+        drho[i] = ar
+        visc_max[i] = vmax
+        if i < n_fluid:
+            acc[0, i] = ax + gravity[0]
+            if dim == 3:
+                acc[1, i] = ay + gravity[1]
+            acc[dim - 1, i] = az + gravity[dim - 1]
+
+
+@njit(**GUARD)
+def step_maxima(acc, vel, rho, sound, visc_max, n_fluid):
+    """Maxima for the time step and the guards: max |a|, |v|, c over fluid, max visc_max over all,
+    and the number of particles with a non-finite acceleration, velocity or density.
+
+    Compiled without fastmath: fastmath lets LLVM assume no NaN and would delete the check.
+    """
+    dim = acc.shape[0]
+    amax = 0.0
+    vmax = 0.0
+    cmax = 0.0
+    nonfinite = 0
+    for i in range(n_fluid):
+        a2 = 0.0
+        v2 = 0.0
+        for d in range(dim):
+            a2 += acc[d, i] * acc[d, i]
+            v2 += vel[d, i] * vel[d, i]
+        if not (np.isfinite(a2) and np.isfinite(v2) and np.isfinite(rho[i])):
+            nonfinite += 1
+            continue
+        amax = max(amax, a2)
+        vmax = max(vmax, v2)
+        cmax = max(cmax, sound[i])
+    mu = 0.0
+    for i in range(visc_max.size):
+        if np.isfinite(visc_max[i]):
+            mu = max(mu, visc_max[i])
+        else:
+            nonfinite += 1
+    return np.sqrt(amax), np.sqrt(vmax), cmax, mu, nonfinite
+
+
+@njit(**PARALLEL)
+def count_neighbours(dim, pos, cell, ncell, fluid_start, boundary_start, n_fluid, radius, counts):
+    """Number of particles within ``radius`` found through the cell ranges (tests the search)."""
+    dim = literally(dim)
+    r2max = radius * radius
+    nrows = 3 ** (dim - 1)
+    for i in prange(pos.shape[1]):
+        k = 0
+        for blk in range(2):
+            start = fluid_start if blk == 0 else boundary_start
+            for row in range(nrows):
+                j0, j1 = row_range(cell[i], row, ncell, dim, start)
+                for j in range(j0, j1):
+                    r2 = 0.0
+                    for d in range(dim):
+                        r2 += (pos[d, i] - pos[d, j]) ** 2
+                    if r2 < r2max and j != i:
+                        k += 1
+        counts[i] = k

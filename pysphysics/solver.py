@@ -1,0 +1,152 @@
+"""The simulation loop: sort by cell -> pair loop (rates) -> integrate -> choose dt -> guards.
+
+Observers (output writers, progress) are called after each step and only read the state.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .eos import update_pressure_terms
+from .scheme import step_maxima
+
+EXIT_DIVERGED = 3
+
+
+class SimulationDiverged(RuntimeError):
+    """The state became unusable (non-finite values or a collapsing time step)."""
+
+    exit_code = EXIT_DIVERGED
+
+
+@dataclass
+class TimeStepControl:
+    """Variable time step of Monaghan & Kos (1999, J. Waterway Port Coastal Ocean Eng. 125, 145):
+
+    dt = CFL min( sqrt(h / max|a|),  h / (max c + h max_ij |v_ij.r_ij| / (r_ij^2 + eta^2)) ).
+    """
+
+    cfl: float
+    h: float
+    dt_min: float
+
+    def __call__(self, amax: float, cmax: float, visc_max: float) -> float:
+        dt_force = math.sqrt(self.h / amax) if amax > 0 else math.inf
+        dt_cv = self.h / (cmax + self.h * visc_max)
+        return self.cfl * min(dt_force, dt_cv)
+
+
+@dataclass
+class StepInfo:
+    step: int
+    time: float
+    dt: float
+    max_speed: float
+
+
+@dataclass
+class Simulation:
+    particles: object
+    scheme: object
+    cells: object
+    integrator: object
+    control: TimeStepControl
+    rho0: float
+    tait_b: float
+    gamma: float
+    c0: float
+    gravity: np.ndarray
+    time: float = 0.0
+    step_count: int = 0
+    timings: dict = field(default_factory=lambda: {"sort": 0.0, "rates": 0.0, "step": 0.0})
+
+    def __post_init__(self):
+        n, dim = self.particles.n, self.particles.dim
+        self.gravity = np.asarray(self.gravity, dtype=np.float64)
+        self.acc = np.zeros((dim, n))
+        self.drho = np.zeros(n)
+        self.pressure = np.zeros(n)
+        self.p_over_rho2 = np.zeros(n)
+        self.sound = np.zeros(n)
+        self.visc_max = np.zeros(n)
+        self._dt_cap = math.inf
+        self.max_speed = 0.0
+        self.integrator.setup(self.particles)
+        self.cells.sort(self.particles, fluid=True, boundary=True)
+        self.update_pressure()
+
+    # --- pieces the integrators call -------------------------------------------------------------
+    def sort(self):
+        t0 = _time.perf_counter()
+        self.cells.sort(self.particles, fluid=True, boundary=False)
+        self.timings["sort"] += _time.perf_counter() - t0
+
+    def update_pressure(self):
+        update_pressure_terms(self.particles.rho, self.rho0, self.tait_b, self.gamma, self.c0,
+                              self.pressure, self.p_over_rho2, self.sound)
+
+    def evaluate_rates(self):
+        t0 = _time.perf_counter()
+        self.update_pressure()
+        self.scheme.rates(self.particles, self.cells, self.p_over_rho2, self.sound, self.drho,
+                          self.acc, self.visc_max, self.gravity)
+        self.timings["rates"] += _time.perf_counter() - t0
+
+    def choose_dt(self) -> float:
+        amax, vmax, cmax, mu, nonfinite = step_maxima(self.acc, self.particles.vel,
+                                                      self.particles.rho, self.sound,
+                                                      self.visc_max, self.particles.n_fluid)
+        if nonfinite:
+            raise SimulationDiverged(
+                f"non-finite acceleration, velocity or density in {nonfinite} particle(s) at "
+                f"t = {self.time:.6g} s, step {self.step_count}. Likely causes: time step too large "
+                "(lower time.cfl), too few wall layers, or too low a speed of sound "
+                "(raise fluid.c0_coefficient)."
+            )
+        self.max_speed = vmax
+        dt = self.control(amax, cmax, mu)
+        if dt < self.control.dt_min:
+            raise SimulationDiverged(
+                f"time step collapsed to {dt:.3g} s (< time.dt_min = {self.control.dt_min:g} s) at "
+                f"t = {self.time:.6g} s, step {self.step_count}: max |a| = {amax:.3g} m/s^2, "
+                f"max |v| = {vmax:.3g} m/s. The flow is blowing up; lower time.cfl or refine dx."
+            )
+        return min(dt, self._dt_cap)
+
+    # --- the loop --------------------------------------------------------------------------------
+    def advance(self, until: float) -> StepInfo:
+        """One step, shortened so that it ends exactly at ``until`` when that is near."""
+        remaining = until - self.time
+        # A step that would overshoot ends at `until`; one that would leave a sliver splits it.
+        self._dt_cap = math.inf
+        t0 = _time.perf_counter()
+        est = getattr(self, "_last_dt", math.inf)
+        if remaining <= est:
+            self._dt_cap = remaining
+        elif remaining < 2.0 * est:
+            self._dt_cap = 0.5 * remaining
+        dt = self.integrator.step(self)
+        self._last_dt = dt
+        self.time = until if dt == remaining else self.time + dt
+        self.step_count += 1
+        self.timings["step"] += _time.perf_counter() - t0
+        return StepInfo(self.step_count, self.time, dt, self.max_speed)
+
+    def run(self, end_time: float, output_times=(), observers=()):
+        """Advance to ``end_time``; call each observer's ``on_output(sim)`` at the output times
+        (the time itself is hit exactly) and ``on_step(sim, info)`` after every step."""
+        outputs = sorted(t for t in output_times if self.time < t <= end_time + 1e-12)
+        targets = outputs + ([end_time] if not outputs or outputs[-1] < end_time else [])
+        for target in targets:
+            while self.time < target - 1e-12 * max(1.0, target):
+                info = self.advance(target)
+                for ob in observers:
+                    ob.on_step(self, info)
+            if target in outputs:
+                for ob in observers:
+                    ob.on_output(self)
+        return self
