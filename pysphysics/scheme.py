@@ -24,7 +24,8 @@ from numba import literally, njit, prange
 from .jit import GUARD, PARALLEL, Specialised, fmax
 from .kernels import KERNELS, SUPPORT_RADIUS, kernel_gradient, kernel_normalisation
 from .neighbours import row_range
-from .terms import VISCOSITIES, artificial_viscosity, continuity_term, pressure_term
+from .terms import (DENSITY_DIFFUSIONS, FOURTAKAS, NO_DIFFUSION, VISCOSITIES, artificial_viscosity,
+                    continuity_term, density_diffusion, pressure_term)
 
 
 @dataclass(frozen=True)
@@ -37,12 +38,22 @@ class Scheme:
     h: float
     alpha: float = 0.0  # artificial viscosity alpha
     beta: float = 0.0  # artificial viscosity beta
+    diffusion: str = "none"
+    delta: float = 0.0  # density diffusion coefficient
+    c0: float = 0.0  # reference speed of sound (m/s), used by density diffusion
+    rho0: float = 1000.0
+    g: float = 9.81  # gravity magnitude (m/s^2), for the hydrostatic part of Fourtakas diffusion
+    gamma: float = 7.0  # Tait exponent, likewise
 
     def __post_init__(self):
         if self.kernel not in KERNELS:
             raise ValueError(f"unknown kernel {self.kernel!r}")
         if self.viscosity not in VISCOSITIES:
             raise ValueError(f"unknown viscosity {self.viscosity!r}")
+        if self.diffusion not in DENSITY_DIFFUSIONS:
+            raise ValueError(f"unknown density diffusion {self.diffusion!r}")
+        if self.diffusion != "none" and not self.c0 > 0:
+            raise ValueError("density diffusion needs the speed of sound c0")
 
     @property
     def kernel_id(self) -> int:
@@ -51,6 +62,18 @@ class Scheme:
     @property
     def viscosity_id(self) -> int:
         return VISCOSITIES[self.viscosity]
+
+    @property
+    def hydrostatic_coefficients(self):
+        """(rho0 g / B, (1/gamma - 1)/2, rho0/gamma) for the Fourtakas term (see terms.py)."""
+        if not self.c0:
+            return (0.0, 0.0, 0.0)
+        b = self.c0**2 * self.rho0 / self.gamma
+        return (self.rho0 * self.g / b, 0.5 * (1.0 / self.gamma - 1.0), self.rho0 / self.gamma)
+
+    @property
+    def diffusion_id(self) -> int:
+        return DENSITY_DIFFUSIONS[self.diffusion]
 
     @property
     def kernel_alpha(self) -> float:
@@ -66,6 +89,8 @@ class Scheme:
                "pressure gradient (symmetric P/rho^2)"]
         if self.viscosity == "artificial":
             out.append(f"artificial viscosity (Monaghan; alpha={self.alpha:g}, beta={self.beta:g})")
+        if self.diffusion != "none":
+            out.append(f"density diffusion ({self.diffusion}; delta={self.delta:g}, fluid-fluid pairs)")
         out.append("gravity")
         return out
 
@@ -73,20 +98,22 @@ class Scheme:
         """Evaluate d rho/dt (all particles) and d v/dt (fluid) into ``drho`` and ``acc``."""
         loop = self.__dict__.get("_loop")
         if loop is None:
-            loop = Specialised(pair_rates, self.kernel_id, self.viscosity_id, self.dim)
+            loop = Specialised(pair_rates, self.kernel_id, self.viscosity_id, self.diffusion_id,
+                               self.dim)
             object.__setattr__(self, "_loop", loop)
         loop(
             particles.pos, particles.vel, particles.rho, particles.mass, p_over_rho2, sound,
             particles.n_fluid, cells.cell, cells.ncell, cells.fluid_start, cells.boundary_start,
-            self.h, self.kernel_alpha, 0.01 * self.h * self.h, self.alpha, self.beta, gravity,
-            drho, acc, visc_max,
+            self.h, self.kernel_alpha, 0.01 * self.h * self.h, self.alpha, self.beta,
+            self.delta * self.h * self.c0, self.hydrostatic_coefficients,
+            gravity, drho, acc, visc_max,
         )
 
 
 @njit(**PARALLEL)
-def pair_rates(kernel_id, viscosity_id, dim, pos, vel, rho, mass, p_over_rho2, sound, n_fluid,
-               cell, ncell, fluid_start, boundary_start, h, kernel_alpha, eta2, visc_alpha,
-               visc_beta, gravity, drho, acc, visc_max):
+def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, p_over_rho2, sound,
+               n_fluid, cell, ncell, fluid_start, boundary_start, h, kernel_alpha, eta2, visc_alpha,
+               visc_beta, delta_h_c0, hydrostatic_coef, gravity, drho, acc, visc_max):
     """Fused gather loop: one pass over the neighbours of every particle, no atomics.
 
     Writes ``drho[i]`` for every particle, ``acc[:, i]`` (gravity included) for fluid particles and
@@ -94,6 +121,7 @@ def pair_rates(kernel_id, viscosity_id, dim, pos, vel, rho, mass, p_over_rho2, s
     """
     kernel_id = literally(kernel_id)
     viscosity_id = literally(viscosity_id)
+    diffusion_id = literally(diffusion_id)
     dim = literally(dim)
     n = rho.size
     support2 = (2.0 * h) ** 2
@@ -124,6 +152,8 @@ def pair_rates(kernel_id, viscosity_id, dim, pos, vel, rho, mass, p_over_rho2, s
         nblocks = 2 if i < n_fluid else 1
         for blk in range(nblocks):
             start = fluid_start if blk == 0 else boundary_start
+            # Density diffusion acts between fluid particles only (not on or from walls).
+            dd = delta_h_c0 if (blk == 0 and i < n_fluid) else 0.0
             for row in range(nrows):
                 j0, j1 = row_range(c, row, ncell, dim, start)
                 for j in range(np.uint64(j0), np.uint64(j1)):
@@ -144,6 +174,9 @@ def pair_rates(kernel_id, viscosity_id, dim, pos, vel, rho, mass, p_over_rho2, s
                             vdotr += dvy * dy
                         mj = mass[j]
                         ar += continuity_term(mj, vdotr, f)
+                        if diffusion_id != NO_DIFFUSION:
+                            ar += density_diffusion(rhoi, rho[j], mj, f, r2, eta2, dz, dd,
+                                                    hydrostatic_coef, diffusion_id == FOURTAKAS)
                         coef = pressure_term(pri, p_over_rho2[j])
                         if viscosity_id == 1:
                             coef += artificial_viscosity(vdotr, r2, h, eta2, ci, sound[j], rhoi,

@@ -39,3 +39,35 @@ def artificial_viscosity(vdotr, r2, h, eta2, c_i, c_j, rho_i, rho_j, alpha, beta
     """
     mu = fmin(h * vdotr / (r2 + eta2), 0.0)
     return (-alpha * 0.5 * (c_i + c_j) * mu + beta * mu * mu) * 2.0 / (rho_i + rho_j)
+
+
+NO_DIFFUSION = 0
+MOLTENI_COLAGROSSI = 1
+FOURTAKAS = 2
+
+#: Readable names used in case files -> internal code used to specialise the pair loop.
+DENSITY_DIFFUSIONS = {"none": NO_DIFFUSION, "molteni_colagrossi": MOLTENI_COLAGROSSI,
+                      "fourtakas": FOURTAKAS}
+
+
+@njit(**INLINE)
+def density_diffusion(rho_i, rho_j, m_j, f, r2, eta2, dz, delta_h_c0, hydrostatic_coef, fourtakas):
+    """delta-SPH density diffusion, fluid-fluid pairs: the term added to d rho_i/dt.
+
+    Molteni & Colagrossi (2009, CPC 180, 861):
+        D_i = delta h c0 sum_j psi_ij . grad_i W_ij m_j/rho_j,
+        psi_ij = 2 (rho_j - rho_i) r_ji / (r_ij^2 + eta^2);
+    with grad_i W = F r_ij, psi_ij . grad_i W_ij = -2 (rho_j - rho_i) F r^2 / (r^2 + eta^2).
+    Fourtakas et al. (2019, Comput. Fluids 190, 346) diffuse only the dynamic part,
+    rho_j - rho_i - rho^H_ji, with the hydrostatic difference
+    rho^H_ji = rho0 [(1 + x)^(1/gamma) - 1],  x = rho0 g z_ij / B  (z_ij = z_i - z_j),
+    so still water is not pushed away from its hydrostatic state. The power is replaced by its
+    expansion to second order in x, rho0 (x/gamma)(1 + (1/gamma - 1) x/2) (relative error
+    ~1.4 x^2, x <= 2h/H * gamma/coef^2; 1e-5 at the default resolution): a pow per pair would keep
+    the loop from vectorising. ``hydrostatic_coef`` = (rho0 g / B, (1/gamma - 1)/2, rho0/gamma).
+    """
+    drho = rho_j - rho_i
+    if fourtakas:
+        x = hydrostatic_coef[0] * dz
+        drho -= hydrostatic_coef[2] * x * (1.0 + hydrostatic_coef[1] * x)
+    return -2.0 * delta_h_c0 * drho * f * r2 / (r2 + eta2) * m_j / rho_j

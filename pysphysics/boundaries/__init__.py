@@ -1,5 +1,5 @@
 """Boundary models."""
 
-from .dynamic import initial_wall_density, layers_needed
+from .dynamic import initial_wall_density
 
-__all__ = ["initial_wall_density", "layers_needed"]
+__all__ = ["initial_wall_density"]

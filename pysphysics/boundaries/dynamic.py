@@ -7,19 +7,11 @@ back. The evolution itself lives in the pair loop and the integrators; this modu
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..cases.geometry import distance_to_box
 from ..eos import hydrostatic_density
 from ..kernels import SUPPORT_RADIUS
-
-
-def layers_needed(h: float, dx: float) -> int:
-    """Wall layers whose thickness covers the kernel support 2h (so no fluid particle near a wall
-    has a truncated kernel)."""
-    return max(1, math.ceil(SUPPORT_RADIUS * h / dx - 1e-9))
 
 
 def initial_wall_density(boundary, scene, h, rho0, b, gamma, g):

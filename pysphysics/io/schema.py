@@ -482,7 +482,7 @@ SCHEMA = section(
             gt=0.0),
     ),
     section(
-        "physics", "SPH kernel and viscosity model.",
+        "physics", "SPH kernel, viscosity and density diffusion.",
         key("kernel", str, "wendland_c2", doc="smoothing kernel, support radius 2h",
             choices={"wendland_c2": "Wendland (1995) C2 kernel",
                      "cubic_spline": "Monaghan & Lattanzio (1985) cubic B-spline"}),
@@ -494,6 +494,24 @@ SCHEMA = section(
             key("alpha", float, 0.05, doc="linear artificial viscosity coefficient", ge=0.0),
             key("beta", float, 0.0, doc="quadratic artificial viscosity coefficient", ge=0.0),
             when=("physics.viscosity", "artificial"),
+        ),
+        key("density_diffusion", str, "fourtakas", doc="density diffusion term in the continuity "
+            "equation (smooths the pressure noise of weakly-compressible SPH)",
+            choices={"fourtakas": "Fourtakas et al. (2019) delta-SPH with the hydrostatic part "
+                                  "removed, see [physics.fourtakas]",
+                     "molteni_colagrossi": "Molteni & Colagrossi (2009) delta-SPH, see "
+                                           "[physics.molteni_colagrossi]",
+                     "none": "no diffusion"}),
+        section(
+            "fourtakas", "Parameters of density_diffusion = \"fourtakas\" (Fourtakas et al. 2019).",
+            key("delta", float, 0.1, doc="diffusion coefficient delta", ge=0.0, le=1.0),
+            when=("physics.density_diffusion", "fourtakas"),
+        ),
+        section(
+            "molteni_colagrossi", "Parameters of density_diffusion = \"molteni_colagrossi\" "
+            "(Molteni & Colagrossi 2009).",
+            key("delta", float, 0.1, doc="diffusion coefficient delta", ge=0.0, le=1.0),
+            when=("physics.density_diffusion", "molteni_colagrossi"),
         ),
     ),
     section(

@@ -1,0 +1,154 @@
+"""Command line: ``pysphysics run CASE`` and ``pysphysics check CASE``.
+
+Exit codes: 0 success; 2 bad input (case file, options); 3 the simulation diverged (non-finite
+state, collapsing time step); 130 interrupted (Ctrl-C; the output written so far stays viewable).
+No physics here: the CLI reads options, calls :mod:`pysphysics.runner` and reports.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+EXIT_DIVERGED = 3
+EXIT_INTERRUPTED = 130
+
+
+class Progress:
+    """Observer: a one-line progress bar in simulated time (only when stderr is a terminal)."""
+
+    def __init__(self, end_time: float, n_particles: int, stream=sys.stderr, every: float = 0.5):
+        self.end = end_time
+        self.n = n_particles
+        self.stream = stream
+        self.every = every
+        self.t0 = time.perf_counter()
+        self.last = 0.0
+        self.steps0 = None
+        self.time0 = None
+
+    def on_step(self, sim, info):
+        now = time.perf_counter()
+        if self.steps0 is None:
+            self.steps0, self.time0, self.t0 = info.step, info.time, now
+            return
+        if now - self.last < self.every:
+            return
+        self.last = now
+        el = now - self.t0
+        rate = (info.step - self.steps0) * self.n / el if el > 0 else 0.0
+        frac = min(info.time / self.end, 1.0)
+        speed = (info.time - self.time0) / el if el > 0 else 0.0
+        eta = (self.end - info.time) / speed if speed > 0 else math.inf
+        bar = "#" * int(30 * frac)
+        self.stream.write(
+            f"\r[{bar:<30}] t = {info.time:.4f}/{self.end:g} s  step {info.step}  "
+            f"{rate / 1e6:.2f} M particle-steps/s  ETA {eta:6.0f} s "
+        )
+        self.stream.flush()
+
+    def on_output(self, sim):
+        pass
+
+    def close(self):
+        self.stream.write("\n")
+        self.stream.flush()
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="pysphysics", description="Weakly-compressible SPH for "
+                                "free-surface flows. Exit codes: 0 ok, 2 bad input, 3 diverged, "
+                                "130 interrupted.")
+    sub = p.add_subparsers(dest="command", required=True)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("case", help="case file (TOML), e.g. cases/dambreak_2d.toml")
+    common.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a case key, e.g. --set resolution.dx=0.01 (repeatable)")
+    r = sub.add_parser("run", parents=[common], help="run a case")
+    r.add_argument("--end-time", type=float, help="stop at this simulated time (s)")
+    r.add_argument("--out", help="run directory (default: output.directory or runs/<name>)")
+    r.add_argument("--threads", type=int, help="numba threads (default: all cores)")
+    sub.add_parser("check", parents=[common], help="validate a case and print derived values")
+    return p
+
+
+def _load(args):
+    from .io.casefile import load_case
+
+    case = load_case(args.case, args.overrides)
+    for w in case.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    return case
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    from .io.casefile import CaseError
+
+    try:
+        case = _load(args)
+        if args.command == "run" and args.end_time is not None and not args.end_time > 0:
+            raise CaseError(f"--end-time {args.end_time}: expected a positive time in seconds")
+    except CaseError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.command == "check":
+        from .runner import build, describe
+
+        print(case.to_toml())
+        print("# derived values")
+        print(describe(build(case)))
+        return EXIT_OK
+    return _run(case, args)
+
+
+def _run(case, args) -> int:
+    from .runner import run_case
+    from .solver import SimulationDiverged
+
+    end = args.end_time if args.end_time is not None else case.case.end_time
+    observers = []
+    progress = None
+    if sys.stderr.isatty():
+        # The particle count is only known after the build; the bar picks it up on its first step.
+        progress = _LazyProgress(end)
+        observers.append(progress)
+    print(f"pysphysics: running {args.case} to t = {end:g} s (the first run compiles the solver, "
+          "about a minute; later runs load it from the cache)", file=sys.stderr)
+    try:
+        summary = run_case(case, out=args.out, threads=args.threads, observers=observers,
+                           end_time=end)
+    except ValueError as e:  # bad --threads
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except SimulationDiverged as e:
+        if progress:
+            progress.close()
+        print(f"error: the simulation diverged: {e}", file=sys.stderr)
+        return EXIT_DIVERGED
+    except KeyboardInterrupt:
+        if progress:
+            progress.close()
+        print("interrupted: the frames written so far are listed in the .pvd", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if progress:
+        progress.close()
+    print(summary.text())
+    return EXIT_OK
+
+
+class _LazyProgress(Progress):
+    def __init__(self, end_time):
+        super().__init__(end_time, 0)
+
+    def on_step(self, sim, info):
+        self.n = sim.particles.n
+        super().on_step(sim, info)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,305 @@
+"""From a validated case to a running simulation, and the run directory it writes.
+
+This is the glue between the layers: case (io) -> scene (cases) -> particles, scheme, integrator
+(core) -> observers (io). No physics is decided here beyond reading the case.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .boundaries import initial_wall_density
+from .cases import GENERATORS
+from .eos import hydrostatic_density, speed_of_sound, tait_b
+from .integrators import INTEGRATORS
+from .io.schema import min_wall_layers
+from .kernels import SUPPORT_RADIUS
+from .neighbours import CellList
+from .particles import ParticleSet
+from .scheme import Scheme
+from .solver import Simulation, TimeStepControl
+
+# Room above the tank walls for splashes before particles are clamped into the top cells (m, as a
+# fraction of the tank height). Clamped particles are still handled correctly, only more slowly.
+HEADROOM = 0.5
+
+
+@dataclass
+class Setup:
+    """Everything a run needs, built once from the case."""
+
+    case: object
+    scene: object
+    particles: ParticleSet
+    scheme: Scheme
+    simulation: Simulation
+    derived: dict
+
+
+def _generator_arguments(case, dim, dx, layers):
+    name = case.case.generator
+    table = getattr(case, name)
+    args = {k: v for k, v in table.to_dict().items()}
+    if dim == 2:
+        args = {k: v for k, v in args.items() if k not in ("tank_width", "column_depth")}
+    return name, dict(dim=dim, dx=dx, layers=layers, **args)
+
+
+def build(case) -> Setup:
+    """Generate the particles and compose the scheme the case asks for."""
+    dim = case.case.dimensions
+    dx = case.resolution.dx
+    h = case.resolution.h_factor * dx
+    layers = case.boundaries.layers or min_wall_layers(case.resolution.h_factor)
+    gen_name, gen_args = _generator_arguments(case, dim, dx, layers)
+    scene = GENERATORS[gen_name](**gen_args)
+
+    fl = case.fluid
+    c0 = speed_of_sound(fl.c0_coefficient, fl.gravity, scene.water_height)
+    b = tait_b(fl.rho0, c0, fl.gamma)
+    rho_fluid = hydrostatic_density(scene.water_level - scene.fluid[:, -1], fl.rho0, b, fl.gamma,
+                                    fl.gravity)
+    rho_wall = initial_wall_density(scene.boundary, scene, h, fl.rho0, b, fl.gamma, fl.gravity)
+    particles = ParticleSet.from_blocks(scene.fluid, scene.boundary, rho_fluid, rho_wall,
+                                        fl.rho0 * dx**dim)
+
+    ph = case.physics
+    art = ph.artificial if ph.viscosity == "artificial" else None
+    diffusion_table = getattr(ph, ph.density_diffusion, None) if ph.density_diffusion != "none" else None
+    scheme = Scheme(dim=dim, kernel=ph.kernel, viscosity=ph.viscosity, h=h,
+                    alpha=art.alpha if art else 0.0, beta=art.beta if art else 0.0,
+                    diffusion=ph.density_diffusion,
+                    delta=diffusion_table.delta if diffusion_table else 0.0,
+                    c0=c0, rho0=fl.rho0, g=fl.gravity, gamma=fl.gamma)
+    if case.time.integrator == "verlet":
+        integrator = INTEGRATORS["verlet"](case.time.verlet.euler_every)
+    else:
+        integrator = INTEGRATORS[case.time.integrator]()
+
+    support = SUPPORT_RADIUS * h
+    wall = layers * dx
+    lower = scene.tank_lower - wall - support
+    upper = scene.tank_upper + wall + support
+    upper[-1] += HEADROOM * (scene.tank_upper[-1] - scene.tank_lower[-1])
+    cells = CellList(lower, upper, support)
+    gravity = np.zeros(dim)
+    gravity[-1] = -fl.gravity
+    control = TimeStepControl(cfl=case.time.cfl, h=h, dt_min=case.time.dt_min)
+    sim = Simulation(particles, scheme, cells, integrator, control, rho0=fl.rho0, tait_b=b,
+                     gamma=fl.gamma, c0=c0, gravity=gravity)
+
+    # At rest the acceleration is g and the sound speed c0: the first step's value.
+    dt0 = control(fl.gravity, c0 * (rho_fluid.max() / fl.rho0) ** (0.5 * (fl.gamma - 1)), 0.0)
+    work_bytes = sim.acc.nbytes + 5 * sim.drho.nbytes + cells.cell.nbytes
+    derived = {
+        "fluid_particles": particles.n_fluid,
+        "boundary_particles": particles.n_boundary,
+        "wall_layers": layers,
+        "h": h,
+        "c0": c0,
+        "tait_B": b,
+        "water_height_for_c0": scene.water_height,
+        "particle_mass": float(fl.rho0 * dx**dim),
+        "first_dt": dt0,
+        "steps_to_end_estimate": int(math.ceil(case.case.end_time / dt0)),
+        "rate_evaluations_per_step": integrator.evaluations_per_step,
+        "memory_MiB": (particles.nbytes() + work_bytes) / 2**20,
+        "cells": [int(c) for c in cells.ncell],
+        "pair_loop_terms": scheme.terms(),
+    }
+    return Setup(case, scene, particles, scheme, sim, derived)
+
+
+def describe(setup: Setup) -> str:
+    """Human-readable derived values, as ``pysphysics check`` prints them."""
+    d = setup.derived
+    lines = [
+        f"particles        {d['fluid_particles'] + d['boundary_particles']}  "
+        f"(fluid {d['fluid_particles']}, boundary {d['boundary_particles']} in "
+        f"{d['wall_layers']} wall layers)",
+        f"h                {d['h']:.6g} m  (support 2h = {2 * d['h']:.6g} m)",
+        f"c0               {d['c0']:.6g} m/s  (H = {d['water_height_for_c0']:.6g} m)",
+        f"B (Tait)         {d['tait_B']:.6g} Pa",
+        f"particle mass    {d['particle_mass']:.6g} kg" + (" per m" if len(d['cells']) == 2 else ""),
+        f"first dt         {d['first_dt']:.4g} s  (at rest: CFL h / c0)",
+        f"steps to end     ~{d['steps_to_end_estimate']}  (at the first dt; "
+        f"{d['rate_evaluations_per_step']} rate evaluation(s) per step)",
+        f"memory           {d['memory_MiB']:.1f} MiB",
+        f"cell grid        {' x '.join(map(str, d['cells']))}",
+        "pair loop        " + "; ".join(d["pair_loop_terms"]),
+    ]
+    return "\n".join(lines)
+
+
+def run_directory(case, out: str | os.PathLike | None = None) -> Path:
+    if out:
+        return Path(out)
+    if case.output.directory:
+        return Path(case.output.directory)
+    return Path("runs") / case.case.name
+
+
+def output_times(end_time: float, interval: float, start: float = 0.0):
+    n = int(math.floor((end_time - start) / interval + 1e-9))
+    times = [start + k * interval for k in range(1, n + 1)]
+    if not times or times[-1] < end_time - 1e-9 * max(1.0, end_time):
+        times.append(end_time)
+    return times
+
+
+def environment_info(threads: int) -> dict:
+    import numba
+
+    from .jit import threading_layer
+
+    return {
+        "pysphysics": __version__,
+        "python": sys.version.split()[0],
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+        "platform": platform.platform(),
+        "threads": threads,
+        "threading_layer": threading_layer(),
+    }
+
+
+def write_json(path: Path, data: dict):
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2, default=float) + "\n")
+    os.replace(tmp, path)
+
+
+def fluid_outside_tank(setup: Setup) -> int:
+    """Fluid particles outside the tank's walls (above the walls counts as outside)."""
+    p = setup.particles
+    nf = p.n_fluid
+    wall = setup.derived["wall_layers"] * setup.case.resolution.dx
+    lo = setup.scene.tank_lower - wall
+    hi = setup.scene.tank_upper + wall
+    pos = p.pos[:, :nf]
+    inside = np.all((pos >= lo[:, None]) & (pos <= hi[:, None]), axis=0)
+    return int(nf - inside.sum())
+
+
+
+
+class ParticleOutput:
+    """Observer: one VTU per output time plus the PVD collection (rewritten after each frame)."""
+
+    def __init__(self, run_dir: Path):
+        from .io.vtk_output import ParticleSeriesWriter
+
+        self.writer = ParticleSeriesWriter(run_dir)
+
+    def frame(self, sim):
+        p = sim.particles
+        sim.update_pressure()  # the pressure of the state written, not of the last half step
+        self.writer.write(sim.time, p.pos.T, {
+            "Velocity": p.vel.T, "Pressure": sim.pressure, "Density": p.rho, "Mass": p.mass,
+            "Type": p.kind, "Id": p.pid,
+        })
+
+    def on_output(self, sim):
+        self.frame(sim)
+
+    def on_step(self, sim, info):
+        pass
+
+
+class RunLog:
+    """Observer: a plain-text log of the run, one line per output time."""
+
+    def __init__(self, path: Path, setup: Setup):
+        self.path = path
+        self.setup = setup
+        self.t_start = time.perf_counter()
+        self.file = open(path, "w", buffering=1)
+
+    def write(self, text: str):
+        self.file.write(text.rstrip("\n") + "\n")
+
+    def on_output(self, sim):
+        wall = time.perf_counter() - self.t_start
+        self.write(f"t = {sim.time:10.5f} s  step {sim.step_count:8d}  max|v| = {sim.max_speed:8.4f} "
+                   f"m/s  wall {wall:9.2f} s  fluid outside tank {fluid_outside_tank(self.setup)}")
+
+    def on_step(self, sim, info):
+        pass
+
+    def close(self):
+        self.file.close()
+
+
+@dataclass
+class RunSummary:
+    run_dir: Path
+    particles: int
+    steps: int
+    simulated_time: float
+    wall_time: float
+    startup_time: float  # compile (or cache load) + first step
+    particle_steps_per_second: float
+    outside_tank: int
+
+    def text(self) -> str:
+        return (f"done: {self.particles} particles, {self.steps} steps to t = {self.simulated_time:.4g} s "
+                f"in {self.wall_time:.1f} s wall ({self.startup_time:.1f} s compile/start-up); "
+                f"{self.particle_steps_per_second / 1e6:.2f} M particle-steps/s after start-up; "
+                f"output in {self.run_dir}")
+
+
+def run_case(case, out=None, threads=None, observers=(), end_time=None) -> RunSummary:
+    """Run a validated case end to end, writing the self-describing run directory."""
+    from .jit import set_threads
+
+    threads = set_threads(threads)
+    run_dir = run_directory(case, out)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "case.toml").write_text(case.to_toml())
+    t_wall0 = time.perf_counter()
+    setup = build(case)
+    sim = setup.simulation
+    end = case.case.end_time if end_time is None else end_time
+    log = RunLog(run_dir / "run.log", setup)
+    log.write(f"pysphysics {__version__} run of {case.source or '<case>'}")
+    log.write(describe(setup))
+    output = ParticleOutput(run_dir)
+    output.frame(sim)  # the initial state, t = 0
+    # One step first, so compile / cache-load time is measured apart from the stepping rate.
+    t0 = time.perf_counter()
+    first_target = output_times(end, case.output.interval)[0]
+    sim.advance(first_target)
+    startup = time.perf_counter() - t0
+    log.write(f"environment: {json.dumps(environment_info(threads))}")
+    log.write(f"first step (compile or cache load + step): {startup:.2f} s")
+    steps0, t_run0 = sim.step_count, time.perf_counter()
+    obs = [output, log, *observers]
+    try:
+        sim.run(end, output_times(end, case.output.interval), obs)
+    finally:
+        wall = time.perf_counter() - t_wall0
+        run_time = time.perf_counter() - t_run0
+        steps = sim.step_count - steps0
+        rate = steps * setup.particles.n / run_time if run_time > 0 else 0.0
+        summary = RunSummary(run_dir, setup.particles.n, sim.step_count, sim.time, wall, startup,
+                             rate, fluid_outside_tank(setup))
+        timings = {k: round(v, 4) for k, v in sim.timings.items()}
+        log.write(f"timings (s): {json.dumps(timings)}")
+        log.write(summary.text())
+        log.close()
+        write_json(run_dir / "summary.json", {
+            **{k: (str(v) if isinstance(v, Path) else v) for k, v in summary.__dict__.items()},
+            "derived": setup.derived, "timings": timings,
+            "environment": environment_info(threads),
+        })
+    return summary

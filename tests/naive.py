@@ -1,0 +1,52 @@
+"""Slow, obviously-correct reference implementations (O(N^2), numpy) to test the fast loops."""
+
+import numpy as np
+
+from pysphysics.kernels import KERNELS, kernel_gradient, kernel_normalisation
+
+
+def gradient_factor(name, r, h, dim):
+    alpha = kernel_normalisation(name, h, dim)
+    kid = KERNELS[name]
+    f = np.array([kernel_gradient(kid, ri / h, alpha, h) for ri in r.ravel()]).reshape(r.shape)
+    return np.where(r < 2 * h, f, 0.0)
+
+
+def rates(pos, vel, rho, mass, pressure, sound, n_fluid, h, kernel, alpha, beta, gravity,
+          diffusion="none", delta=0.0, c0=0.0, rho0=1000.0):
+    """drho/dt for all particles, dv/dt for fluid (WCSPH + Monaghan viscosity + dynamic walls).
+
+    pos, vel: (n, dim). Boundary particles gather from fluid only; fluid from everything.
+    """
+    n, dim = pos.shape
+    rij = pos[:, None, :] - pos[None, :, :]
+    vij = vel[:, None, :] - vel[None, :, :]
+    r = np.linalg.norm(rij, axis=2)
+    f = gradient_factor(kernel, r, h, dim)
+    grad = f[:, :, None] * rij
+    is_fluid = np.arange(n) < n_fluid
+    use = np.ones((n, n), dtype=bool)
+    use[~is_fluid[:, None] & ~is_fluid[None, :]] = False  # no boundary-boundary pairs
+    np.fill_diagonal(use, False)
+    vdotr = np.sum(vij * rij, axis=2)
+    drho = np.sum(np.where(use, mass[None, :] * np.sum(vij * grad, axis=2), 0.0), axis=1)
+    eta2 = 0.01 * h * h
+    if diffusion != "none":
+        # delta-SPH between fluid particles: delta h c0 sum_j psi_ij . grad_i W_ij m_j / rho_j
+        drho_ji = rho[None, :] - rho[:, None]
+        if diffusion == "fourtakas":
+            g = np.linalg.norm(gravity)
+            zij = pos[:, None, -1] - pos[None, :, -1]
+            drho_ji = drho_ji - rho0 * ((1 + rho0 * g * zij / (rho0 * c0**2 / 7.0)) ** (1 / 7.0) - 1)
+        psi = 2 * drho_ji[:, :, None] * (-rij) / (r**2 + eta2)[:, :, None]
+        term = delta * h * c0 * np.sum(psi * grad, axis=2) * (mass / rho)[None, :]
+        ff = is_fluid[:, None] & is_fluid[None, :] & use
+        drho = drho + np.sum(np.where(ff, term, 0.0), axis=1)
+    mu = h * vdotr / (r**2 + eta2)
+    cbar = 0.5 * (sound[:, None] + sound[None, :])
+    rbar = 0.5 * (rho[:, None] + rho[None, :])
+    visc = np.where(vdotr < 0, (-alpha * cbar * mu + beta * mu**2) / rbar, 0.0)
+    coef = pressure[:, None] / rho[:, None] ** 2 + pressure[None, :] / rho[None, :] ** 2 + visc
+    acc = -np.sum(np.where(use[:, :, None], mass[None, :, None] * coef[:, :, None] * grad, 0.0), axis=1)
+    acc = acc + np.asarray(gravity)[None, :]
+    return drho, acc[:n_fluid]

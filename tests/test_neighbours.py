@@ -1,0 +1,93 @@
+"""Cell-linked list and the fused pair loop against brute force."""
+
+import numpy as np
+import pytest
+
+from pysphysics.eos import tait_b, update_pressure_terms
+from pysphysics.jit import Specialised
+from pysphysics.neighbours import CellList
+from pysphysics.particles import ParticleSet
+from pysphysics.scheme import Scheme, count_neighbours
+
+import naive
+
+
+def random_set(dim, nf, nb, seed, box=1.0):
+    rng = np.random.default_rng(seed)
+    fluid = rng.uniform(0, box, size=(nf, dim))
+    wall = rng.uniform(-0.1, box + 0.1, size=(nb, dim))
+    ps = ParticleSet.from_blocks(fluid, wall, 1000.0 + rng.normal(0, 5, nf),
+                                 1000.0 + np.abs(rng.normal(0, 5, nb)), 0.01)
+    ps.vel[:] = rng.normal(0, 0.5, size=ps.vel.shape)
+    ps.vel[:, nf:] = 0.0
+    return ps
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_cell_search_equals_brute_force(dim):
+    ps = random_set(dim, 400, 150, seed=dim)
+    radius = 0.13
+    # The grid is smaller than the particle cloud: clamped particles must still be found.
+    cells = CellList(np.full(dim, 0.05), np.full(dim, 0.9), radius)
+    before = {int(pid): ps.pos[:, k].copy() for k, pid in enumerate(ps.pid)}
+    cells.sort(ps, fluid=True, boundary=True)
+    for k, pid in enumerate(ps.pid):  # the permutation moved every array together
+        np.testing.assert_array_equal(ps.pos[:, k], before[int(pid)])
+    assert np.all(ps.kind[: ps.n_fluid] == 0) and np.all(ps.kind[ps.n_fluid:] == 1)
+    counts = np.zeros(ps.n, dtype=np.int64)
+    Specialised(count_neighbours, dim)(ps.pos, cells.cell, cells.ncell, cells.fluid_start,
+                                       cells.boundary_start, ps.n_fluid, radius, counts)
+    d2 = np.sum((ps.pos[:, :, None] - ps.pos[:, None, :]) ** 2, axis=0)
+    brute = (d2 < radius**2).sum(axis=1) - 1
+    np.testing.assert_array_equal(counts, brute)
+    assert brute.mean() > 3  # the test exercises real neighbourhoods
+
+
+@pytest.mark.parametrize("dim,kernel,diffusion", [
+    (2, "wendland_c2", "none"), (2, "cubic_spline", "molteni_colagrossi"),
+    (2, "wendland_c2", "fourtakas"), (3, "wendland_c2", "fourtakas")])
+def test_pair_loop_equals_naive_rates(dim, kernel, diffusion):
+    ps = random_set(dim, 300 if dim == 2 else 500, 120, seed=10 + dim)
+    h = 0.06 if dim == 2 else 0.09
+    cells = CellList(np.full(dim, -0.2), np.full(dim, 1.2), 2 * h)
+    cells.sort(ps, fluid=True, boundary=True)
+    rho0, gamma, c0 = 1000.0, 7.0, 20.0
+    b = tait_b(rho0, c0, gamma)
+    n = ps.n
+    p, pr2, c = np.zeros(n), np.zeros(n), np.zeros(n)
+    update_pressure_terms(ps.rho, rho0, b, gamma, c0, p, pr2, c)
+    scheme = Scheme(dim=dim, kernel=kernel, viscosity="artificial", h=h, alpha=0.1, beta=0.2,
+                    diffusion=diffusion, delta=0.1, c0=c0, rho0=rho0)
+    g = np.zeros(dim)
+    g[-1] = -9.81
+    drho, acc, vmax = np.zeros(n), np.zeros((dim, n)), np.zeros(n)
+    scheme.rates(ps, cells, pr2, c, drho, acc, vmax, g)
+    ref_drho, ref_acc = naive.rates(ps.pos.T, ps.vel.T, ps.rho, ps.mass, p, c, ps.n_fluid, h,
+                                    kernel, 0.1, 0.2, g, diffusion, 0.1, c0, rho0)
+    # Fourtakas' hydrostatic density difference is expanded to second order in the loop.
+    rtol = 1e-6 if diffusion == "fourtakas" else 1e-9
+    np.testing.assert_allclose(drho, ref_drho, rtol=rtol, atol=rtol * np.abs(ref_drho).max())
+    np.testing.assert_allclose(acc[:, : ps.n_fluid].T, ref_acc, rtol=1e-9,
+                               atol=1e-9 * np.abs(ref_acc).max())
+    assert np.abs(ref_drho).max() > 0 and np.abs(ref_acc - g).max() > 0.1
+
+
+def test_no_viscosity_scheme_drops_the_term():
+    ps = random_set(2, 200, 50, seed=3)
+    h = 0.07
+    cells = CellList(np.full(2, -0.2), np.full(2, 1.2), 2 * h)
+    cells.sort(ps, fluid=True, boundary=True)
+    n = ps.n
+    p, pr2, c = np.zeros(n), np.zeros(n), np.zeros(n)
+    update_pressure_terms(ps.rho, 1000.0, tait_b(1000.0, 20.0, 7.0), 7.0, 20.0, p, pr2, c)
+    out = {}
+    for visc in ("none", "artificial"):
+        s = Scheme(dim=2, kernel="wendland_c2", viscosity=visc, h=h, alpha=0.5)
+        drho, acc, vmax = np.zeros(n), np.zeros((2, n)), np.zeros(n)
+        s.rates(ps, cells, pr2, c, drho, acc, vmax, np.zeros(2))
+        out[visc] = acc
+    ref = naive.rates(ps.pos.T, ps.vel.T, ps.rho, ps.mass, p, c, ps.n_fluid, h, "wendland_c2",
+                      0.0, 0.0, np.zeros(2))[1]
+    np.testing.assert_allclose(out["none"][:, : ps.n_fluid].T, ref, rtol=1e-9, atol=1e-9)
+    assert not np.allclose(out["none"], out["artificial"])
+    assert "artificial viscosity" not in " ".join(Scheme(2, "wendland_c2", "none", h).terms())

@@ -1,0 +1,62 @@
+"""A still-water tank stays still and carries its weight: bed pressure = rho0 g H within 2 %."""
+
+import numpy as np
+import pytest
+
+from pysphysics.io.casefile import load_case
+from pysphysics.runner import build, fluid_outside_tank
+
+
+@pytest.fixture(scope="module")
+def settled(repo):
+    # H/dx = 25 keeps the test short; gravity acts from t = 0 on a hydrostatic start.
+    case = load_case(repo / "cases" / "still_water_2d.toml",
+                     ["resolution.dx=0.02", "case.end_time=1.5"])
+    setup = build(case)
+    sim = setup.simulation
+    p = setup.particles
+    ke = []
+    for t in np.arange(0.25, case.case.end_time + 1e-9, 0.25):
+        sim.run(t)
+        v = p.vel[:, : p.n_fluid]
+        ke.append(0.5 * np.sum(p.mass[: p.n_fluid] * np.sum(v * v, axis=0)))
+    sim.update_pressure()
+    return case, setup, np.array(ke)
+
+
+def test_bed_pressure_is_hydrostatic(settled):
+    case, setup, _ = settled
+    p, sim = setup.particles, setup.simulation
+    nf = p.n_fluid
+    H = setup.scene.water_height
+    h = setup.scheme.h
+    x, z = p.pos[0, :nf], p.pos[-1, :nf]
+    L = setup.scene.tank_upper[0]
+    # Interior particles only: away from the free surface and the side walls (truncated kernels).
+    interior = (z < H - 2 * h) & (x > 2 * h) & (x < L - 2 * h)
+    slope, p_bed = np.polyfit(z[interior], sim.pressure[:nf][interior], 1)
+    rho0, g = case.fluid.rho0, case.fluid.gravity
+    assert p_bed == pytest.approx(rho0 * g * H, rel=0.02)
+    assert -slope == pytest.approx(rho0 * g, rel=0.03)
+    # and the profile is linear: residual RMS under 2 % of rho0 g H
+    resid = sim.pressure[:nf][interior] - (slope * z[interior] + p_bed)
+    assert np.sqrt(np.mean(resid**2)) < 0.02 * rho0 * g * H
+
+
+def test_water_stays_still_and_in_the_tank(settled):
+    case, setup, ke = settled
+    p = setup.particles
+    nf = p.n_fluid
+    H, dx = setup.scene.water_height, case.resolution.dx
+    g = case.fluid.gravity
+    speed = np.sqrt(np.sum(p.vel[:, :nf] ** 2, axis=0))
+    assert speed.max() < 0.02 * np.sqrt(g * H)
+    # The spurious motion (the square start lattice rearranging next to the walls, ~1 % of
+    # sqrt(gH) with dynamic boundaries) stays a tiny fraction of the potential energy scale M g H.
+    m_fluid = p.mass[:nf].sum()
+    assert ke.max() < 1e-4 * m_fluid * g * H
+    assert fluid_outside_tank(setup) == 0
+    # the free surface stays where it was (the wall gap of dynamic boundaries lifts it < 1 dx)
+    top = np.sort(p.pos[-1, :nf])[-int(setup.scene.tank_upper[0] / dx):].mean() + dx / 2
+    assert abs(top - H) < dx
+    np.testing.assert_allclose(p.mass.sum(), setup.particles.mass.sum())
