@@ -187,6 +187,7 @@ def compare_front(
     x_wall: float = 0.0,
     max_shift: float = 0.3,
     source: str = "table",
+    fit: str = "mean",
 ) -> FrontComparison:
     """Compare a simulated surge-front series with Martin & Moyce (1952) Table 2.
 
@@ -204,7 +205,13 @@ def compare_front(
 
     Raises ``ValueError`` if the series does not cover ``[T_1 - max_shift, T_last + max_shift]``
     (every candidate shift must be evaluable; pass a smaller ``max_shift`` or ``T_max`` otherwise).
+
+    ``fit`` chooses what the shift minimises: ``"mean"`` (default) the mean relative error, or
+    ``"max"`` the largest relative error (a minimax fit, which trades mean error for the worst
+    point; at early times the experiment is not a pure time shift of SPH, see docs/validation.md).
     """
+    if fit not in ("mean", "max"):
+        raise ValueError(f"fit must be 'mean' or 'max', got {fit!r}")
     t = np.asarray(t, dtype=float).ravel()
     x_front = np.asarray(x_front, dtype=float).ravel()
     if t.shape != x_front.shape or t.size < 2:
@@ -242,8 +249,10 @@ def compare_front(
     def z_at(T):
         return np.interp(T, T_sim, Z_sim)
 
+    reduce = np.mean if fit == "mean" else np.max
+
     def objective(s: float) -> float:
-        return float(np.mean(np.abs(z_at(T_tab + s) - Z_tab) / Z_tab))
+        return float(reduce(np.abs(z_at(T_tab + s) - Z_tab) / Z_tab))
 
     if max_shift == 0:
         best = 0.0
