@@ -2,8 +2,8 @@
 
     python -m pysphysics.post.validate_dambreak --out runs/validation --plot docs/img/dambreak_front.png
 
-Runs ``cases/dambreak_2d.toml`` (column a x 2a) at the case's dx (a/50 by default) until the front
-has passed Z = 4, writing frames every 0.01 s (T = 0.044 in Martin & Moyce units), then compares
+Runs ``cases/dambreak_2d.toml`` (column a x 2a) at the case's dx (a/50 by default) to its end time
+(the front has passed Z = 4 by then), writing frames every 0.01 s (T = 0.044 in Martin & Moyce units), then compares
 the front (largest x of the fluid particles) with Table 2 over T <= 3 with one fitted time shift.
 """
 
@@ -20,7 +20,7 @@ from .martin_moyce import compare_front, front_series_from_run, plot_front_compa
 DEFAULT_CASE = Path(__file__).resolve().parents[2] / "cases" / "dambreak_2d.toml"
 
 
-def validate(case_path=DEFAULT_CASE, out="runs/validation_dambreak_2d", overrides=(), end_time=0.8,
+def validate(case_path=DEFAULT_CASE, out="runs/validation_dambreak_2d", overrides=(), end_time=None,
              interval=0.01, threads=None, plot=None):
     """Run the case and return ``{"mean": FrontComparison, "max": FrontComparison}`` (the shift
     fitted to the mean and to the largest relative error)."""
