@@ -17,7 +17,7 @@ import math
 
 from numba import njit
 
-from .jit import INLINE
+from .jit import INLINE, fmax
 
 WENDLAND_C2 = 0
 CUBIC_SPLINE = 1
@@ -42,14 +42,14 @@ def kernel_normalisation(kernel: str, h: float, dim: int) -> float:
 @njit(**INLINE)
 def wendland_c2(q, alpha):
     """Wendland C2: W = alpha (1 - q/2)^4 (2q + 1) for q < 2, else 0."""
-    t = max(1.0 - 0.5 * q, 0.0)
+    t = fmax(1.0 - 0.5 * q, 0.0)
     return alpha * t * t * t * t * (2.0 * q + 1.0)
 
 
 @njit(**INLINE)
 def wendland_c2_gradient(q, alpha, h):
     """Gradient factor F of Wendland C2: dW/dr = -5 alpha q (1 - q/2)^3 / h, so F = -5 alpha (1-q/2)^3 / h^2."""
-    t = max(1.0 - 0.5 * q, 0.0)
+    t = fmax(1.0 - 0.5 * q, 0.0)  # clamped, not branched: the pair loop stays vectorised
     return -5.0 * alpha * t * t * t / (h * h)
 
 
@@ -58,7 +58,7 @@ def cubic_spline(q, alpha):
     """Cubic B-spline: alpha (1 - 3q^2/2 + 3q^3/4) for q < 1, alpha (2 - q)^3 / 4 for 1 <= q < 2."""
     if q < 1.0:
         return alpha * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
-    t = max(2.0 - q, 0.0)
+    t = fmax(2.0 - q, 0.0)
     return alpha * 0.25 * t * t * t
 
 
@@ -67,7 +67,7 @@ def cubic_spline_gradient(q, alpha, h):
     """Gradient factor F = (dW/dq) / (h^2 q): alpha(-3 + 9q/4)/h^2 for q < 1, -3 alpha (2-q)^2/(4 q h^2) after."""
     if q < 1.0:
         return alpha * (-3.0 + 2.25 * q) / (h * h)
-    t = max(2.0 - q, 0.0)
+    t = fmax(2.0 - q, 0.0)
     return -0.75 * alpha * t * t / (q * h * h)
 
 

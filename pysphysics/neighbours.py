@@ -1,11 +1,11 @@
 """Cell-linked list with particles sorted by cell (counting sort), as in DualSPHysics.
 
-The domain is cut into cubic cells of side 2h (the kernel support), numbered x fastest:
-``c = cx + ncx (cy + ncy cz)`` (2D: ``c = cx + ncx cz``). Particles of each block (fluid, boundary)
-are stored in cell order, so the neighbours of a particle in one row of three adjacent cells
-(``cx-1..cx+1`` at fixed y, z) form ONE contiguous index range ``start[c_lo] .. start[c_hi + 1]``.
-The pair loop then runs 3 (2D) or 9 (3D) long streaming loops per particle, with no pair list and no
-atomics.
+The domain is cut into cubic cells of side 2h/k (the kernel support over k = ``cells_per_support``,
+1 or 2), numbered x fastest: ``c = cx + ncx (cy + ncy cz)`` (2D: ``c = cx + ncx cz``). Particles of
+each block (fluid, boundary) are stored in cell order, so the neighbours of a particle in one row of
+2k+1 adjacent cells (``cx-k..cx+k`` at fixed y, z) form ONE contiguous index range
+``start[c_lo] .. start[c_hi + 1]``. The pair loop then runs 2k+1 (2D) or (2k+1)^2 (3D) long
+streaming loops per particle, with no pair list and no atomics.
 
 Particles outside the grid are clamped into the border cells. Clamping is monotone and never
 increases the cell distance between two particles, so no neighbour is lost, only a little work is
@@ -33,30 +33,32 @@ def _cell_of(pos, i, origin, inv_cell, ncell, dim):
 
 
 @njit(**INLINE)
-def row_range(c, row, ncell, dim, start):
+def row_range(c, row, ncell, dim, start, reach):
     """Index range ``(j0, j1)`` of the particles in row ``row`` of the cells around cell ``c``.
 
-    A row is the three cells ``cx-1..cx+1`` at one (y, z) offset: ``row`` runs over 0..2 in 2D
-    (z offset ``row - 1``) and 0..8 in 3D (y offset ``row % 3 - 1``, z offset ``row // 3 - 1``).
-    Rows outside the grid give an empty range.
+    With ``w = 2 reach + 1`` cells per side (reach = cells per kernel support), a row is the cells
+    ``cx-reach..cx+reach`` at one (y, z) offset: ``row`` runs over 0..w-1 in 2D (z offset
+    ``row - reach``) and 0..w^2-1 in 3D (y offset ``row % w - reach``, z offset
+    ``row // w - reach``). Rows outside the grid give an empty range.
     """
+    w = 2 * reach + 1
     ncx = ncell[0]
     cx = c % ncx
     rest = c // ncx
     if dim == 2:
-        oz = rest + row - 1
+        oz = rest + row - reach
         if oz < 0 or oz >= ncell[1]:
             return 0, 0
         base = oz * ncx
     else:
         ncy = ncell[1]
-        oy = rest % ncy + row % 3 - 1
-        oz = rest // ncy + row // 3 - 1
+        oy = rest % ncy + row % w - reach
+        oz = rest // ncy + row // w - reach
         if oy < 0 or oy >= ncy or oz < 0 or oz >= ncell[2]:
             return 0, 0
         base = (oz * ncy + oy) * ncx
-    lo = base + max(cx - 1, 0)
-    hi = base + min(cx + 1, ncx - 1)
+    lo = base + max(cx - reach, 0)
+    hi = base + min(cx + reach, ncx - 1)
     return start[lo], start[hi + 1]
 
 
@@ -112,15 +114,21 @@ class CellList:
     ----------
     lower, upper : bounds of the box the particles are expected in (m); cells outside it are
         clamped, see module docstring.
-    cell_size : side of a cell (m), at least the kernel support 2h.
+    support : the search radius (m), the kernel support 2h.
+    cells_per_support : 1 gives cells of side 2h searched 3 wide; 2 gives cells of side h searched
+        5 wide, which visits (5h)^2 instead of (6h)^2 of candidates in 2D (x1.44 fewer; 3D x1.73).
     """
 
-    def __init__(self, lower, upper, cell_size: float):
+    def __init__(self, lower, upper, support: float, cells_per_support: int = 2):
         lower = np.asarray(lower, dtype=np.float64)
         upper = np.asarray(upper, dtype=np.float64)
-        if cell_size <= 0:
-            raise ValueError("cell_size must be positive")
+        if support <= 0:
+            raise ValueError("support must be positive")
+        if cells_per_support not in (1, 2):
+            raise ValueError("cells_per_support must be 1 or 2")
         self.dim = lower.size
+        self.reach = int(cells_per_support)
+        cell_size = support / self.reach
         self.cell_size = float(cell_size)
         self.origin = lower.copy()
         self.ncell = np.maximum(np.ceil((upper - lower) / cell_size).astype(np.int64), 1)

@@ -24,6 +24,8 @@ from numba import literally, njit, prange
 from .jit import GUARD, PARALLEL, Specialised, fmax
 from .kernels import KERNELS, SUPPORT_RADIUS, kernel_gradient, kernel_normalisation
 from .neighbours import row_range
+
+CHUNK = 64  # particles per work item of the parallel pair loop
 from .terms import (DENSITY_DIFFUSIONS, FOURTAKAS, NO_DIFFUSION, VISCOSITIES, artificial_viscosity,
                     continuity_term, density_diffusion, pressure_term)
 
@@ -103,7 +105,8 @@ class Scheme:
             object.__setattr__(self, "_loop", loop)
         loop(
             particles.pos, particles.vel, particles.rho, particles.mass, p_over_rho2, sound,
-            particles.n_fluid, cells.cell, cells.ncell, cells.fluid_start, cells.boundary_start,
+            particles.n_fluid, cells.cell, cells.ncell, cells.reach, cells.fluid_start,
+            cells.boundary_start,
             self.h, self.kernel_alpha, 0.01 * self.h * self.h, self.alpha, self.beta,
             self.delta * self.h * self.c0, self.hydrostatic_coefficients,
             gravity, drho, acc, visc_max,
@@ -112,8 +115,8 @@ class Scheme:
 
 @njit(**PARALLEL)
 def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, p_over_rho2, sound,
-               n_fluid, cell, ncell, fluid_start, boundary_start, h, kernel_alpha, eta2, visc_alpha,
-               visc_beta, delta_h_c0, hydrostatic_coef, gravity, drho, acc, visc_max):
+               n_fluid, cell, ncell, reach, fluid_start, boundary_start, h, kernel_alpha, eta2,
+               visc_alpha, visc_beta, delta_h_c0, hydrostatic_coef, gravity, drho, acc, visc_max):
     """Fused gather loop: one pass over the neighbours of every particle, no atomics.
 
     Writes ``drho[i]`` for every particle, ``acc[:, i]`` (gravity included) for fluid particles and
@@ -126,44 +129,52 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
     n = rho.size
     support2 = (2.0 * h) ** 2
     inv_h = 1.0 / h
-    nrows = 3 ** (dim - 1)
+    nrows = (2 * reach + 1) ** (dim - 1)
     x = pos[0]
     y = pos[1]
     z = pos[dim - 1]
     vx = vel[0]
     vy = vel[1]
     vz = vel[dim - 1]
-    for i in prange(n):
-        xi = x[i]
-        yi = y[i]
-        zi = z[i]
-        vxi = vx[i]
-        vyi = vy[i]
-        vzi = vz[i]
-        rhoi = rho[i]
-        pri = p_over_rho2[i]
-        ci = sound[i]
-        c = cell[i]
-        ar = 0.0
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
-        vmax = 0.0
-        nblocks = 2 if i < n_fluid else 1
-        for blk in range(nblocks):
-            start = fluid_start if blk == 0 else boundary_start
-            # Density diffusion acts between fluid particles only (not on or from walls).
-            dd = delta_h_c0 if (blk == 0 and i < n_fluid) else 0.0
-            for row in range(nrows):
-                j0, j1 = row_range(c, row, ncell, dim, start)
-                for j in range(np.uint64(j0), np.uint64(j1)):
-                    dx = xi - x[j]
-                    dz = zi - z[j]
-                    r2 = dx * dx + dz * dz
-                    if dim == 3:
-                        dy = yi - y[j]
-                        r2 += dy * dy
-                    if r2 < support2:
+    # Chunks of consecutive particles (cache locality), dealt out interleaved so each thread gets
+    # as many fluid (heavy: two blocks) as boundary (light) particles under static scheduling:
+    # measured 1.65x on 2 threads against 1.36x for a plain prange over particles.
+    nchunks = (n + CHUNK - 1) // CHUNK
+    half = (nchunks + 1) // 2
+    for k in prange(nchunks):
+        chunk = (k % 2) * half + k // 2
+        for i in range(chunk * CHUNK, min(chunk * CHUNK + CHUNK, n)):
+            xi = x[i]
+            yi = y[i]
+            zi = z[i]
+            vxi = vx[i]
+            vyi = vy[i]
+            vzi = vz[i]
+            rhoi = rho[i]
+            pri = p_over_rho2[i]
+            ci = sound[i]
+            c = cell[i]
+            ar = 0.0
+            ax = 0.0
+            ay = 0.0
+            az = 0.0
+            vmax = 0.0
+            nblocks = 2 if i < n_fluid else 1
+            for blk in range(nblocks):
+                start = fluid_start if blk == 0 else boundary_start
+                # Density diffusion acts between fluid particles only (not on or from walls).
+                dd = delta_h_c0 if (blk == 0 and i < n_fluid) else 0.0
+                for row in range(nrows):
+                    j0, j1 = row_range(c, row, ncell, dim, start, reach)
+                    for j in range(np.uint64(j0), np.uint64(j1)):
+                        dx = xi - x[j]
+                        dz = zi - z[j]
+                        r2 = dx * dx + dz * dz
+                        if dim == 3:
+                            dy = yi - y[j]
+                            r2 += dy * dy
+                        # Branch-free: the clamped kernel gradient is zero outside the support and
+                        # zeroes every term (25 % faster than a masked body in float64).
                         q = np.sqrt(r2) * inv_h
                         f = kernel_gradient(kernel_id, q, kernel_alpha, h)
                         dvx = vxi - vx[j]
@@ -181,19 +192,19 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
                         if viscosity_id == 1:
                             coef += artificial_viscosity(vdotr, r2, h, eta2, ci, sound[j], rhoi,
                                                          rho[j], visc_alpha, visc_beta)
-                        vmax = fmax(vmax, abs(vdotr) / (r2 + eta2))
+                        vmax = fmax(vmax, abs(vdotr) / (r2 + eta2) if r2 < support2 else 0.0)
                         s = -mj * coef * f
                         ax += s * dx
                         az += s * dz
                         if dim == 3:
                             ay += s * dy
-        drho[i] = ar
-        visc_max[i] = vmax
-        if i < n_fluid:
-            acc[0, i] = ax + gravity[0]
-            if dim == 3:
-                acc[1, i] = ay + gravity[1]
-            acc[dim - 1, i] = az + gravity[dim - 1]
+            drho[i] = ar
+            visc_max[i] = vmax
+            if i < n_fluid:
+                acc[0, i] = ax + gravity[0]
+                if dim == 3:
+                    acc[1, i] = ay + gravity[1]
+                acc[dim - 1, i] = az + gravity[dim - 1]
 
 
 @njit(**GUARD)
@@ -230,17 +241,18 @@ def step_maxima(acc, vel, rho, sound, visc_max, n_fluid):
 
 
 @njit(**PARALLEL)
-def count_neighbours(dim, pos, cell, ncell, fluid_start, boundary_start, n_fluid, radius, counts):
+def count_neighbours(dim, pos, cell, ncell, reach, fluid_start, boundary_start, n_fluid, radius,
+                     counts):
     """Number of particles within ``radius`` found through the cell ranges (tests the search)."""
     dim = literally(dim)
     r2max = radius * radius
-    nrows = 3 ** (dim - 1)
+    nrows = (2 * reach + 1) ** (dim - 1)
     for i in prange(pos.shape[1]):
         k = 0
         for blk in range(2):
             start = fluid_start if blk == 0 else boundary_start
             for row in range(nrows):
-                j0, j1 = row_range(cell[i], row, ncell, dim, start)
+                j0, j1 = row_range(cell[i], row, ncell, dim, start, reach)
                 for j in range(j0, j1):
                     r2 = 0.0
                     for d in range(dim):

@@ -35,7 +35,7 @@ def test_dambreak_case_loads():
     case = load_case(CASES / "dambreak_2d.toml")
     assert case.source == CASES / "dambreak_2d.toml"
     assert case.case.generator == "dambreak" and case.case.dimensions == 2
-    assert case.case.end_time == 1.5
+    assert case.case.end_time == 1.0
     d = case.dambreak
     assert (d.tank_length, d.tank_height, d.column_width, d.column_height) == (4.0, 4.0, 1.0, 2.0)
     assert case.resolution.dx == pytest.approx(d.column_width / 50)

@@ -24,19 +24,21 @@ def random_set(dim, nf, nb, seed, box=1.0):
 
 
 @pytest.mark.parametrize("dim", [2, 3])
-def test_cell_search_equals_brute_force(dim):
+@pytest.mark.parametrize("cells_per_support", [1, 2])
+def test_cell_search_equals_brute_force(dim, cells_per_support):
     ps = random_set(dim, 400, 150, seed=dim)
     radius = 0.13
     # The grid is smaller than the particle cloud: clamped particles must still be found.
-    cells = CellList(np.full(dim, 0.05), np.full(dim, 0.9), radius)
+    cells = CellList(np.full(dim, 0.05), np.full(dim, 0.9), radius, cells_per_support)
     before = {int(pid): ps.pos[:, k].copy() for k, pid in enumerate(ps.pid)}
     cells.sort(ps, fluid=True, boundary=True)
     for k, pid in enumerate(ps.pid):  # the permutation moved every array together
         np.testing.assert_array_equal(ps.pos[:, k], before[int(pid)])
     assert np.all(ps.kind[: ps.n_fluid] == 0) and np.all(ps.kind[ps.n_fluid:] == 1)
     counts = np.zeros(ps.n, dtype=np.int64)
-    Specialised(count_neighbours, dim)(ps.pos, cells.cell, cells.ncell, cells.fluid_start,
-                                       cells.boundary_start, ps.n_fluid, radius, counts)
+    Specialised(count_neighbours, dim)(ps.pos, cells.cell, cells.ncell, cells.reach,
+                                       cells.fluid_start, cells.boundary_start, ps.n_fluid, radius,
+                                       counts)
     d2 = np.sum((ps.pos[:, :, None] - ps.pos[:, None, :]) ** 2, axis=0)
     brute = (d2 < radius**2).sum(axis=1) - 1
     np.testing.assert_array_equal(counts, brute)
