@@ -1,7 +1,9 @@
 """Command line: ``pysphysics run CASE`` and ``pysphysics check CASE``.
 
-Exit codes: 0 success; 2 bad input (case file, options); 3 the simulation diverged (non-finite
-state, collapsing time step); 130 interrupted (Ctrl-C; the output written so far stays viewable).
+Exit codes: 0 success; 2 bad input (case file, options, run directory, checkpoint); 3 the
+simulation diverged (non-finite state, density out of its band, collapsing time step); 4 particles
+lost (left the domain or crossed a wall); 130 / 143 stopped by SIGINT (Ctrl-C) / SIGTERM after
+writing a final frame and a checkpoint (continue with ``--restart``).
 No physics here: the CLI reads options, calls :mod:`pysphysics.runner` and reports.
 """
 
@@ -15,7 +17,9 @@ import time
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3
-EXIT_INTERRUPTED = 130
+EXIT_PARTICLES_LOST = 4
+EXIT_SIGINT = 130
+EXIT_SIGTERM = 143
 
 
 class Progress:
@@ -62,7 +66,7 @@ class Progress:
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pysphysics", description="Weakly-compressible SPH for "
                                 "free-surface flows. Exit codes: 0 ok, 2 bad input, 3 diverged, "
-                                "130 interrupted.")
+                                "4 particles lost, 130/143 stopped by SIGINT/SIGTERM (restartable).")
     sub = p.add_subparsers(dest="command", required=True)
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("case", help="case file (TOML), e.g. cases/dambreak_2d.toml")
@@ -72,6 +76,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--end-time", type=float, help="stop at this simulated time (s)")
     r.add_argument("--out", help="run directory (default: output.directory or runs/<name>)")
     r.add_argument("--threads", type=int, help="numba threads (default: all cores)")
+    r.add_argument("--restart", metavar="RUNDIR", help="continue the run in RUNDIR from its checkpoint")
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace an earlier run in the run directory (refused otherwise)")
     sub.add_parser("check", parents=[common], help="validate a case and print derived values")
     return p
 
@@ -107,8 +114,9 @@ def main(argv=None) -> int:
 
 
 def _run(case, args) -> int:
-    from .runner import run_case
-    from .solver import SimulationDiverged
+    from .guards import GuardFailure
+    from .io.checkpoint import CheckpointError
+    from .runner import RunDirectoryError, run_case
 
     end = args.end_time if args.end_time is not None else case.case.end_time
     observers = []
@@ -121,23 +129,22 @@ def _run(case, args) -> int:
           "10-20 s; later runs load it from the cache)", file=sys.stderr)
     try:
         summary = run_case(case, out=args.out, threads=args.threads, observers=observers,
-                           end_time=end)
-    except ValueError as e:  # bad --threads
+                           end_time=end, restart=args.restart, overwrite=args.overwrite)
+    except (RunDirectoryError, CheckpointError, ValueError) as e:  # ValueError: bad --threads
         print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except SimulationDiverged as e:
+    except GuardFailure as e:
         if progress:
             progress.close()
-        print(f"error: the simulation diverged: {e}", file=sys.stderr)
-        return EXIT_DIVERGED
-    except KeyboardInterrupt:
-        if progress:
-            progress.close()
-        print("interrupted: the frames written so far are listed in the .pvd", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        print(f"error: the run stopped, guard '{e.check}' failed: {e}", file=sys.stderr)
+        return e.exit_code
     if progress:
         progress.close()
     print(summary.text())
+    if summary.outcome.startswith("interrupted"):
+        print(f"restart with: pysphysics run {args.case} --restart {summary.run_dir}",
+              file=sys.stderr)
+        return EXIT_SIGTERM if "SIGTERM" in summary.outcome else EXIT_SIGINT
     return EXIT_OK
 
 

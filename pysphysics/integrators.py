@@ -92,6 +92,15 @@ class Symplectic:
         self._vel0 = np.empty_like(particles.vel)
         self._rho0 = np.empty_like(particles.rho)
 
+    def resize(self, particles):
+        self.setup(particles)
+
+    def state(self) -> dict:
+        return {}
+
+    def restore(self, state: dict):
+        pass
+
     def step(self, sim) -> float:
         p = sim.particles
         sim.sort()
@@ -122,6 +131,15 @@ class Verlet:
         particles.extras["vel_prev"] = particles.vel.copy()
         particles.extras["rho_prev"] = particles.rho.copy()
         self._count = 0
+
+    def resize(self, particles):
+        pass  # the n-1 state lives in the particle extras, which are resized with the particles
+
+    def state(self) -> dict:
+        return {"count": self._count}
+
+    def restore(self, state: dict):
+        self._count = int(state["count"])
 
     def step(self, sim) -> float:
         p = sim.particles

@@ -75,3 +75,24 @@ class ParticleSet:
 
     def nbytes(self) -> int:
         return sum(a.nbytes for a in self.vector_arrays() + self.scalar_arrays()) + self.kind.nbytes
+
+    def drop_fluid(self, indices) -> None:
+        """Remove the fluid particles at ``indices`` (every array, extras included)."""
+        keep = np.ones(self.n, dtype=bool)
+        keep[np.asarray(indices, dtype=np.int64)] = False
+        keep[self.n_fluid:] = True
+        self.n_fluid = int(keep[: self.n_fluid].sum())
+        self.pos = np.ascontiguousarray(self.pos[:, keep])
+        self.vel = np.ascontiguousarray(self.vel[:, keep])
+        self.rho = self.rho[keep]
+        self.mass = self.mass[keep]
+        self.kind = self.kind[keep]
+        self.pid = self.pid[keep]
+        self.extras = {k: np.ascontiguousarray(v[..., keep]) for k, v in self.extras.items()}
+
+    def state_arrays(self) -> dict:
+        """Every per-particle array, by name (for snapshots and checkpoints)."""
+        out = {"pos": self.pos, "vel": self.vel, "rho": self.rho, "mass": self.mass,
+               "kind": self.kind, "pid": self.pid}
+        out.update({f"extra_{k}": v for k, v in self.extras.items()})
+        return out

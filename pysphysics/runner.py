@@ -27,6 +27,8 @@ from .kernels import SUPPORT_RADIUS
 from .neighbours import CellList
 from .particles import ParticleSet
 from .scheme import Scheme
+from .guards import Bounds, Guards, GuardFailure
+from .io.checkpoint import CheckpointError, read_checkpoint, write_checkpoint
 from .solver import Simulation, TimeStepControl
 
 # Room above the tank walls for splashes before particles are clamped into the top cells (m, as a
@@ -95,8 +97,9 @@ def build(case) -> Setup:
     gravity = np.zeros(dim)
     gravity[-1] = -fl.gravity
     control = TimeStepControl(cfl=case.time.cfl, h=h, dt_min=case.time.dt_min)
+    guards = build_guards(case, scene, lower, upper, dx, wall)
     sim = Simulation(particles, scheme, cells, integrator, control, rho0=fl.rho0, tait_b=b,
-                     gamma=fl.gamma, c0=c0, gravity=gravity)
+                     gamma=fl.gamma, c0=c0, gravity=gravity, guards=guards)
 
     # At rest the acceleration is g and the sound speed c0: the first step's value.
     dt0 = control(fl.gravity, c0 * (rho_fluid.max() / fl.rho0) ** (0.5 * (fl.gamma - 1)), 0.0)
@@ -118,6 +121,20 @@ def build(case) -> Setup:
         "pair_loop_terms": scheme.terms(),
     }
     return Setup(case, scene, particles, scheme, sim, derived)
+
+
+GUARD_DEFAULTS = {"density_min": 0.7, "density_max": 1.3, "on_escape": "stop"}
+
+
+def build_guards(case, scene, lower, upper, dx, wall_thickness) -> Guards:
+    """Per-step checks: density band, domain box, walls (a fluid particle more than dx/2 behind a
+    tank face, below the top of the walls, has penetrated)."""
+    table = getattr(case, "guards", None)
+    cfg = {k: getattr(table, k, v) if table is not None else v for k, v in GUARD_DEFAULTS.items()}
+    bounds = Bounds(domain_lower=np.asarray(lower, float), domain_upper=np.asarray(upper, float),
+                    wall_lower=scene.tank_lower.astype(float), wall_upper=scene.tank_upper.astype(float),
+                    wall_top=float(scene.tank_upper[-1]), tolerance=0.5 * dx)
+    return Guards(bounds, case.fluid.rho0, cfg["density_min"], cfg["density_max"], cfg["on_escape"])
 
 
 def describe(setup: Setup) -> str:
@@ -196,10 +213,13 @@ def fluid_outside_tank(setup: Setup) -> int:
 class ParticleOutput:
     """Observer: one VTU per output time plus the PVD collection (rewritten after each frame)."""
 
-    def __init__(self, run_dir: Path):
+    def __init__(self, run_dir: Path, restart_time: float | None = None):
         from .io.vtk_output import ParticleSeriesWriter
 
-        self.writer = ParticleSeriesWriter(run_dir)
+        if restart_time is None:
+            self.writer = ParticleSeriesWriter(run_dir)
+        else:
+            self.writer = ParticleSeriesWriter.reopen(run_dir, restart_time=restart_time)
 
     def frame(self, sim):
         p = sim.particles
@@ -219,11 +239,11 @@ class ParticleOutput:
 class RunLog:
     """Observer: a plain-text log of the run, one line per output time."""
 
-    def __init__(self, path: Path, setup: Setup):
+    def __init__(self, path: Path, setup: Setup, append: bool = False):
         self.path = path
         self.setup = setup
         self.t_start = time.perf_counter()
-        self.file = open(path, "w", buffering=1)
+        self.file = open(path, "a" if append else "w", buffering=1)
 
     def write(self, text: str):
         self.file.write(text.rstrip("\n") + "\n")
@@ -250,49 +270,237 @@ class RunSummary:
     startup_time: float  # compile (or cache load) + first step
     particle_steps_per_second: float
     outside_tank: int
+    outcome: str = "done"  # "done", "interrupted" or "failed (<check>)"
+    dropped: int = 0  # escaped fluid particles removed (guards.on_escape = "drop")
 
     def text(self) -> str:
-        return (f"done: {self.particles} particles, {self.steps} steps to t = {self.simulated_time:.4g} s "
+        dropped = f"; {self.dropped} escaped particles dropped" if self.dropped else ""
+        return (f"{self.outcome}: {self.particles} particles, {self.steps} steps to t = {self.simulated_time:.4g} s "
                 f"in {self.wall_time:.1f} s wall ({self.startup_time:.1f} s compile/start-up); "
                 f"{self.particle_steps_per_second / 1e6:.2f} M particle-steps/s after start-up; "
-                f"output in {self.run_dir}")
+                f"output in {self.run_dir}{dropped}")
 
 
-def run_case(case, out=None, threads=None, observers=(), end_time=None) -> RunSummary:
-    """Run a validated case end to end, writing the self-describing run directory."""
+class RunDirectoryError(ValueError):
+    """The run directory cannot be used as asked (it holds a run, or is not writable)."""
+
+
+RUN_MARKERS = ("particles.pvd", "checkpoint.npz", "summary.json")
+
+# Keys whose change does not invalidate a checkpoint: when to stop and what to write.
+RESTART_FREE_KEYS = {("case", "end_time"), ("output", "interval"), ("output", "directory"),
+                     ("output", "checkpoint_every"), ("case", "name")}
+
+
+def prepare_run_directory(run_dir: Path, overwrite: bool):
+    """Refuse to write over an earlier run unless ``overwrite``; then clear its outputs."""
+    held = [m for m in RUN_MARKERS if (run_dir / m).exists()]
+    if held and not overwrite:
+        raise RunDirectoryError(
+            f"run directory {run_dir} already holds a run ({', '.join(held)}): pass --overwrite to "
+            f"replace it, --restart {run_dir} to continue it, or --out DIR for a new one")
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        probe = run_dir / ".write_test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise RunDirectoryError(f"cannot write to run directory {run_dir}: {e.strerror}") from None
+    if held:
+        for f in (run_dir / "particles").glob("particles_*.vtu"):
+            f.unlink()
+        for m in RUN_MARKERS + ("run.log", "failure_last_good.vtu", "failure_offending.vtu"):
+            if (run_dir / m).exists():
+                (run_dir / m).unlink()
+
+
+def checkpoint_state(sim) -> tuple[dict, dict]:
+    p = sim.particles
+    meta = {"time": sim.time, "step": sim.step_count, "last_dt": sim._last_dt,
+            "n_fluid": p.n_fluid, "integrator": sim.integrator.name,
+            "integrator_state": sim.integrator.state(),
+            "dropped": sim.guards.dropped if sim.guards else 0}
+    return p.state_arrays(), meta
+
+
+def _physics_of(case_dict):
+    return {(sec, k): v for sec, table in case_dict.items() if isinstance(table, dict)
+            for k, v in table.items() if (sec, k) not in RESTART_FREE_KEYS}
+
+
+def restore_state(setup: Setup, arrays: dict, meta: dict, saved_case: dict, run_dir: Path):
+    """Put a checkpoint's state into a freshly built setup (same case, same particles)."""
+    now = _physics_of(setup.case.to_dict())
+    then = _physics_of(saved_case)
+    changed = sorted(f"{a}.{b}" for a, b in set(now) | set(then) if now.get((a, b)) != then.get((a, b)))
+    if changed:
+        raise CheckpointError(
+            f"the case differs from the one that wrote the checkpoint in {run_dir} in "
+            f"{', '.join(changed)}: only case.end_time and the output keys may change on a restart")
+    if meta["integrator"] != setup.simulation.integrator.name:
+        raise CheckpointError(f"checkpoint in {run_dir} was written by the {meta['integrator']} "
+                              "integrator")
+    p, sim = setup.particles, setup.simulation
+    p.pos, p.vel, p.rho, p.mass = (np.ascontiguousarray(arrays[k]) for k in ("pos", "vel", "rho", "mass"))
+    p.kind, p.pid, p.n_fluid = arrays["kind"], arrays["pid"], int(meta["n_fluid"])
+    p.extras = {k[len("extra_"):]: np.ascontiguousarray(v) for k, v in arrays.items()
+                if k.startswith("extra_")}
+    sim._allocate()
+    sim.integrator.resize(p)
+    sim.integrator.restore(meta["integrator_state"])
+    sim.cells.sort(p, fluid=True, boundary=True)
+    sim.update_pressure()
+    sim.time, sim.step_count, sim._last_dt = float(meta["time"]), int(meta["step"]), float(meta["last_dt"])
+    if sim.guards is not None:
+        sim.guards.dropped = int(meta.get("dropped", 0))
+
+
+class Checkpointer:
+    """Observer: a checkpoint every ``every`` output frames (0: only at the end)."""
+
+    def __init__(self, run_dir: Path, case_dict: dict, every: int):
+        self.run_dir, self.case_dict, self.every, self.count = run_dir, case_dict, every, 0
+
+    def write(self, sim):
+        arrays, meta = checkpoint_state(sim)
+        write_checkpoint(self.run_dir, arrays, {**meta, "case": self.case_dict})
+
+    def on_output(self, sim):
+        self.count += 1
+        if self.every and self.count % self.every == 0:
+            self.write(sim)
+
+    def on_step(self, sim, info):
+        pass
+
+
+class StopRequest:
+    """SIGINT / SIGTERM set a flag; the run stops at the end of the step in progress."""
+
+    def __init__(self):
+        self.signal = None
+        self._old = {}
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handler)
+        return self
+
+    def _handler(self, signum, frame):
+        self.signal = signum
+
+    def __exit__(self, *exc):
+        import signal
+
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        return False
+
+    def __call__(self) -> bool:
+        return self.signal is not None
+
+
+def write_failure_files(run_dir: Path, sim, failure: GuardFailure):
+    """The last good state (before the failing step) and the offending particles, as VTU."""
+    from .io.vtk_output import write_vtu
+
+    t_good, step_good, good = sim.last_good
+    write_vtu(run_dir / "failure_last_good.vtu", good["pos"].T,
+              {"Velocity": good["vel"].T, "Density": good["rho"], "Mass": good["mass"],
+               "Type": good["kind"], "Id": good["pid"]}, time=t_good)
+    p = sim.particles
+    bad = np.asarray(failure.offending, dtype=np.int64)
+    bad = bad[bad < p.n]
+    with np.errstate(all="ignore"):
+        write_vtu(run_dir / "failure_offending.vtu", p.pos[:, bad].T,
+                  {"Velocity": p.vel[:, bad].T, "Density": p.rho[bad], "Type": p.kind[bad],
+                   "Id": p.pid[bad]}, time=sim.time)
+    return t_good, step_good
+
+
+def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=None,
+             overwrite=False) -> RunSummary:
+    """Run a validated case end to end, writing the self-describing run directory.
+
+    ``restart``: a run directory to continue from its checkpoint. Raises
+    :class:`RunDirectoryError`, :class:`CheckpointError` (bad input) or :class:`GuardFailure`
+    (after writing the failure files).
+    """
     from .jit import set_threads
 
     threads = set_threads(threads)
-    run_dir = run_directory(case, out)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "case.toml").write_text(case.to_toml())
+    if restart is not None:
+        run_dir = Path(restart)
+        arrays, meta = read_checkpoint(run_dir)
+    else:
+        run_dir = run_directory(case, out)
+        prepare_run_directory(run_dir, overwrite)
     t_wall0 = time.perf_counter()
     setup = build(case)
     sim = setup.simulation
+    if restart is not None:
+        restore_state(setup, arrays, meta, meta["case"], run_dir)
+    (run_dir / "case.toml").write_text(case.to_toml())
     end = case.case.end_time if end_time is None else end_time
-    log = RunLog(run_dir / "run.log", setup)
-    log.write(f"pysphysics {__version__} run of {case.source or '<case>'}")
+    log = RunLog(run_dir / "run.log", setup, append=restart is not None)
+    if restart is not None:
+        log.write(f"restart from the checkpoint at t = {sim.time:.6g} s, step {sim.step_count}")
+    else:
+        log.write(f"pysphysics {__version__} run of {case.source or '<case>'}")
     log.write(describe(setup))
-    output = ParticleOutput(run_dir)
-    output.frame(sim)  # the initial state, t = 0
+    output = ParticleOutput(run_dir, restart_time=sim.time if restart is not None else None)
+    if restart is None:
+        output.frame(sim)  # the initial state, t = 0
+    every = int(getattr(case.output, "checkpoint_every", 10))
+    checkpoints = Checkpointer(run_dir, case.to_dict(), every)
+    times = output_times(end, case.output.interval)
     # One step first, so compile / cache-load time is measured apart from the stepping rate.
     t0 = time.perf_counter()
-    first_target = output_times(end, case.output.interval)[0]
-    sim.advance(first_target)
-    startup = time.perf_counter() - t0
-    log.write(f"environment: {json.dumps(environment_info(threads))}")
-    log.write(f"first step (compile or cache load + step): {startup:.2f} s")
-    steps0, t_run0 = sim.step_count, time.perf_counter()
-    obs = [output, log, *observers]
+    startup = 0.0
+    outcome = "done"
+    steps0 = sim.step_count
+    t_run0 = time.perf_counter()
     try:
-        sim.run(end, output_times(end, case.output.interval), obs)
+        with StopRequest() as stop:
+            if sim.time < end:
+                next_out = min([t for t in times if t > sim.time] or [end])
+                sim.advance(next_out)
+                if sim.time >= next_out:
+                    output.frame(sim)
+                    checkpoints.on_output(sim)
+                startup = time.perf_counter() - t0
+                log.write(f"environment: {json.dumps(environment_info(threads))}")
+                log.write(f"first step (compile or cache load + step): {startup:.2f} s")
+                steps0, t_run0 = sim.step_count, time.perf_counter()
+                sim.run(end, times, [output, log, checkpoints, *observers], stop=stop)
+            if stop():
+                import signal as _signal
+
+                outcome = f"interrupted by {_signal.Signals(stop.signal).name}"
+                log.write(f"stopped by {_signal.Signals(stop.signal).name} at t = {sim.time:.6g} s, "
+                          f"step {sim.step_count}; restart with --restart {run_dir}")
+                if not output.writer.frames or output.writer.frames[-1][0] < sim.time:
+                    output.frame(sim)
+            checkpoints.write(sim)
+    except GuardFailure as failure:
+        outcome = f"failed ({failure.check})"
+        t_good, step_good = write_failure_files(run_dir, sim, failure)
+        log.write(f"guard failed: {failure}")
+        log.write(f"wrote failure_last_good.vtu (t = {t_good:.6g} s, step {step_good}) and "
+                  f"failure_offending.vtu ({len(failure.offending)} particles)")
+        raise
     finally:
         wall = time.perf_counter() - t_wall0
         run_time = time.perf_counter() - t_run0
         steps = sim.step_count - steps0
         rate = steps * setup.particles.n / run_time if run_time > 0 else 0.0
         summary = RunSummary(run_dir, setup.particles.n, sim.step_count, sim.time, wall, startup,
-                             rate, fluid_outside_tank(setup))
+                             rate, fluid_outside_tank(setup), outcome,
+                             sim.guards.dropped if sim.guards else 0)
         timings = {k: round(v, 4) for k, v in sim.timings.items()}
         log.write(f"timings (s): {json.dumps(timings)}")
         log.write(summary.text())

@@ -12,15 +12,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .eos import update_pressure_terms
+from .guards import EXIT_DIVERGED, GuardFailure
 from .scheme import step_maxima
 
-EXIT_DIVERGED = 3
-
-
-class SimulationDiverged(RuntimeError):
-    """The state became unusable (non-finite values or a collapsing time step)."""
-
-    exit_code = EXIT_DIVERGED
+#: Kept for callers that catch divergence by this name; every guard raises :class:`GuardFailure`.
+SimulationDiverged = GuardFailure
 
 
 @dataclass
@@ -60,22 +56,36 @@ class Simulation:
     gamma: float
     c0: float
     gravity: np.ndarray
+    guards: object = None
     time: float = 0.0
     step_count: int = 0
     timings: dict = field(default_factory=lambda: {"sort": 0.0, "rates": 0.0, "step": 0.0})
 
     def __post_init__(self):
-        n, dim = self.particles.n, self.particles.dim
         self.gravity = np.asarray(self.gravity, dtype=np.float64)
+        self._allocate()
+        self._dt_cap = math.inf
+        self.max_speed = 0.0
+        self.integrator.setup(self.particles)
+        self.cells.sort(self.particles, fluid=True, boundary=True)
+        self.update_pressure()
+        self._last_dt = math.inf
+        self.last_good = None  # (time, step, {name: array}) before the step in progress
+
+    def _allocate(self):
+        n, dim = self.particles.n, self.particles.dim
         self.acc = np.zeros((dim, n))
         self.drho = np.zeros(n)
         self.pressure = np.zeros(n)
         self.p_over_rho2 = np.zeros(n)
         self.sound = np.zeros(n)
         self.visc_max = np.zeros(n)
-        self._dt_cap = math.inf
-        self.max_speed = 0.0
-        self.integrator.setup(self.particles)
+
+    def drop_fluid(self, indices):
+        """Remove fluid particles (escaped ones, when the case asks to drop them)."""
+        self.particles.drop_fluid(indices)
+        self._allocate()
+        self.integrator.resize(self.particles)
         self.cells.sort(self.particles, fluid=True, boundary=True)
         self.update_pressure()
 
@@ -101,20 +111,22 @@ class Simulation:
                                                       self.particles.rho, self.sound,
                                                       self.visc_max, self.particles.n_fluid)
         if nonfinite:
-            raise SimulationDiverged(
+            p = self.particles
+            bad = ~(np.isfinite(self.acc).all(axis=0) & np.isfinite(p.vel).all(axis=0)
+                    & np.isfinite(p.rho) & np.isfinite(self.visc_max))
+            raise GuardFailure(
+                "non-finite",
                 f"non-finite acceleration, velocity or density in {nonfinite} particle(s) at "
-                f"t = {self.time:.6g} s, step {self.step_count}. Likely causes: time step too large "
-                "(lower time.cfl), too few wall layers, or too low a speed of sound "
-                "(raise fluid.c0_coefficient)."
-            )
+                f"t = {self.time:.6g} s, step {self.step_count}.", EXIT_DIVERGED, np.flatnonzero(bad))
         self.max_speed = vmax
         dt = self.control(amax, cmax, mu)
         if dt < self.control.dt_min:
-            raise SimulationDiverged(
-                f"time step collapsed to {dt:.3g} s (< time.dt_min = {self.control.dt_min:g} s) at "
-                f"t = {self.time:.6g} s, step {self.step_count}: max |a| = {amax:.3g} m/s^2, "
-                f"max |v| = {vmax:.3g} m/s. The flow is blowing up; lower time.cfl or refine dx."
-            )
+            a2 = np.sum(self.acc[:, : self.particles.n_fluid] ** 2, axis=0)
+            raise GuardFailure(
+                "dt collapse",
+                f"the time step collapsed to {dt:.3g} s (< time.dt_min = {self.control.dt_min:g} s) "
+                f"at t = {self.time:.6g} s, step {self.step_count}: max |a| = {amax:.3g} m/s^2, "
+                f"max |v| = {vmax:.3g} m/s.", EXIT_DIVERGED, np.argsort(a2)[-10:])
         return min(dt, self._dt_cap)
 
     # --- the loop --------------------------------------------------------------------------------
@@ -124,7 +136,8 @@ class Simulation:
         # A step that would overshoot ends at `until`; one that would leave a sliver splits it.
         self._dt_cap = math.inf
         t0 = _time.perf_counter()
-        est = getattr(self, "_last_dt", math.inf)
+        self._snapshot()
+        est = self._last_dt
         if remaining <= est:
             self._dt_cap = remaining
         elif remaining < 2.0 * est:
@@ -133,12 +146,26 @@ class Simulation:
         self._last_dt = dt
         self.time = until if dt == remaining else self.time + dt
         self.step_count += 1
+        if self.guards is not None:
+            self.guards.check(self)
         self.timings["step"] += _time.perf_counter() - t0
         return StepInfo(self.step_count, self.time, dt, self.max_speed)
 
-    def run(self, end_time: float, output_times=(), observers=()):
+    def _snapshot(self):
+        """Keep the state before the step, so a failed guard can write the last good state."""
+        arrays = self.particles.state_arrays()
+        if self.last_good is None or any(self.last_good[2][k].shape != a.shape
+                                         for k, a in arrays.items() if k in self.last_good[2]):
+            self.last_good = (self.time, self.step_count, {k: a.copy() for k, a in arrays.items()})
+            return
+        for k, a in arrays.items():
+            np.copyto(self.last_good[2][k], a)
+        self.last_good = (self.time, self.step_count, self.last_good[2])
+
+    def run(self, end_time: float, output_times=(), observers=(), stop=None):
         """Advance to ``end_time``; call each observer's ``on_output(sim)`` at the output times
-        (the time itself is hit exactly) and ``on_step(sim, info)`` after every step."""
+        (the time itself is hit exactly) and ``on_step(sim, info)`` after every step. ``stop()``
+        returning True ends the run after the step in progress."""
         outputs = sorted(t for t in output_times if self.time < t <= end_time + 1e-12)
         targets = outputs + ([end_time] if not outputs or outputs[-1] < end_time else [])
         for target in targets:
@@ -146,6 +173,8 @@ class Simulation:
                 info = self.advance(target)
                 for ob in observers:
                     ob.on_step(self, info)
+                if stop is not None and stop():
+                    return self
             if target in outputs:
                 for ob in observers:
                     ob.on_output(self)

@@ -29,6 +29,7 @@ Regenerate the documentation with::
 from __future__ import annotations
 
 import math
+import os
 import re
 import sys
 from dataclasses import dataclass
@@ -50,11 +51,18 @@ __all__ = [
     "format_value",
     "describe_value",
     "min_wall_layers",
+    "available_memory_bytes",
+    "estimate_particles",
+    "BYTES_PER_PARTICLE",
+    "MAX_PARTICLES",
     "reference_markdown",
 ]
 
 #: a water dimension must span at least this many particle spacings
 MIN_PARTICLES_ACROSS = 4
+
+#: TOML integers are 64-bit (the parser accepts more; the loader does not)
+INT64_MIN, INT64_MAX = -(2**63), 2**63 - 1
 
 _NAME_RE = re.compile(r"^[a-z][a-z0-9_]*$")
 
@@ -116,6 +124,9 @@ def format_value(value: Any) -> str:
             return "inf" if value > 0 else "-inf"
         return repr(value)
     if isinstance(value, int):
+        if value.bit_length() > 256:  # str() refuses > 4300 digits; messages need no more than this
+            digits = int(value.bit_length() * math.log10(2)) + 1
+            return f"{'-' if value < 0 else ''}<integer of about {digits} digits>"
         return str(value)
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(format_value(v) for v in value) + "]"
@@ -221,11 +232,15 @@ class Key:
                 return value
         elif t is int:
             if isinstance(value, int) and not isinstance(value, bool):
+                if not INT64_MIN <= value <= INT64_MAX:
+                    raise TypeMismatch(f"{got}, outside the 64-bit integer range of TOML")
                 return value
             if isinstance(value, float) and value.is_integer():
                 raise TypeMismatch(f"{got}; write {int(value)} (no decimal point)")
         elif t is float:
             if isinstance(value, int) and not isinstance(value, bool):
+                if not INT64_MIN <= value <= INT64_MAX:
+                    raise TypeMismatch(f"{got}, outside the 64-bit integer range of TOML")
                 return float(value)
             if isinstance(value, float):
                 if not math.isfinite(value):
@@ -237,6 +252,9 @@ class Key:
                 for item in value:
                     if isinstance(item, bool) or not isinstance(item, (int, float)):
                         raise TypeMismatch(f"{got}, whose element {describe_value(item)} is not a number")
+                    if isinstance(item, int) and not INT64_MIN <= item <= INT64_MAX:
+                        raise TypeMismatch(f"{got}, whose element {describe_value(item)} is outside "
+                                           f"the 64-bit integer range of TOML")
                     if not math.isfinite(item):
                         raise TypeMismatch(f"{got}; all elements must be finite")
                     out.append(float(item))
@@ -419,6 +437,161 @@ def _rule_wall_layers(v) -> None:
                "resolution.dx", "resolution.h_factor")
 
 
+# --------------------------------------------------------------------------
+# size of the case: refuse what cannot be allocated, before allocating it
+# --------------------------------------------------------------------------
+#: memory assumed per particle by the size check: a deliberate upper bound (the solver's float64
+#: arrays plus its work buffers take about 200-300 bytes per particle)
+BYTES_PER_PARTICLE = 400
+
+#: particle Ids are written to disk as int32
+MAX_PARTICLES = 2**31 - 1
+
+
+def available_memory_bytes() -> int | None:
+    """Memory this machine can give a new run, in bytes: ``MemAvailable`` of /proc/meminfo, else
+    the total physical memory (``os.sysconf``), else None (unknown: no memory check).
+
+    Module-level so that tests can monkeypatch the limit.
+    """
+    try:
+        with open("/proc/meminfo", encoding="ascii", errors="replace") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024  # kB
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def _lattice(extent: float, dx: float) -> float | int:
+    n = extent / dx
+    return round(n) if math.isfinite(n) else math.inf
+
+
+def estimate_particles(dx: float, layers: int, tank: tuple[float, ...],
+                       water: tuple[float, ...]) -> tuple[float | int, float | int]:
+    """``(fluid, wall)`` particle counts of a box of water in an open-topped tank, both given by
+    their inner extents per dimension (vertical last), with ``layers`` wall layers of spacing dx.
+
+    The counts are those of the lattice the generators build: ``round(extent/dx)`` particles per
+    water dimension, and the wall lattice around the tank (bed and side walls, corners filled, no
+    lid) minus its inside, i.e. about ``layers * (bed + side walls) / dx^(dim-1)``.  Exact Python
+    integers, or ``math.inf`` when ``extent/dx`` overflows.
+    """
+    nw = [_lattice(e, dx) for e in water]
+    nt = [_lattice(e, dx) for e in tank]
+    if math.inf in nw or math.inf in nt:
+        return math.inf, math.inf
+    fluid = math.prod(nw)
+    outer = math.prod(n + 2 * layers for n in nt[:-1]) * (nt[-1] + layers)
+    return fluid, outer - math.prod(nt)
+
+
+def _count_text(n: float | int) -> str:
+    """7432 -> '7,432'; 12345678901234 -> '1.2e+13'; inf -> 'more than 1e+308'."""
+    if n == math.inf:
+        return "more than 1e+308"
+    if n < 10**12:
+        return f"{int(n):,}"
+    lg = math.log10(n)  # exact enough for huge Python integers too
+    e = math.floor(lg)
+    return f"{10 ** (lg - e):.2g}e+{e:02d}"
+
+
+def _bytes_text(b: float | int) -> str:
+    """Bytes as '3.2 MiB', '1.5 TiB', '8.7e+12 EiB'."""
+    if b == math.inf:
+        return "more than 1e+308 bytes"
+    for unit, size in (("EiB", 2**60), ("PiB", 2**50), ("TiB", 2**40), ("GiB", 2**30),
+                       ("MiB", 2**20), ("KiB", 2**10)):
+        if b >= size:
+            q = b // size
+            return f"{_count_text(q)} {unit}" if q >= 10**9 else f"{b / size:.3g} {unit}"
+    return f"{int(b)} bytes"
+
+
+def _round_up(x: float) -> float:
+    """Up to two significant digits: 0.003124 -> 0.0032."""
+    if not (math.isfinite(x) and x > 0):
+        return x
+    e = math.floor(math.log10(x)) - 1
+    up = math.ceil(x / 10.0**e - 1e-9) * 10.0**e
+    return float(f"{up:.2g}")
+
+
+def _check_size(v, tank_paths: list[str], water_paths: list[str], what: str) -> None:
+    dx, hf = v["resolution.dx"], v["resolution.h_factor"]
+    layers = v["boundaries.layers"] or min_wall_layers(hf)
+    tank = tuple(v[p] for p in tank_paths)
+    water = tuple(v[p] for p in water_paths)
+    fluid, wall = estimate_particles(dx, layers, tank, water)
+    total = fluid + wall
+    avail = available_memory_bytes()
+    need = total * BYTES_PER_PARTICLE
+    too_big_for_memory = avail is not None and need > avail
+    if not too_big_for_memory and total <= MAX_PARTICLES:
+        return
+    limit = MAX_PARTICLES if not too_big_for_memory else min(MAX_PARTICLES, avail // BYTES_PER_PARTICLE)
+
+    def fits(s: float) -> bool:
+        f, w = estimate_particles(s, layers, tank, water)
+        return f + w <= limit
+
+    # the coarsest dx the resolution rule allows: each water extent >= MIN_PARTICLES_ACROSS * dx
+    coarsest = min(water) / MIN_PARTICLES_ACROSS
+    keys = ("resolution.dx", "resolution.h_factor", "boundaries.layers", "case.dimensions",
+            *tank_paths, *water_paths)
+    about = "" if total == math.inf else "about "
+    counts = (f"{about}{_count_text(total)} particles ({_count_text(fluid)} fluid, {_count_text(wall)} "
+              f"in {layers} wall layers)")
+    if too_big_for_memory:
+        head = (f"the case is too big for this machine: {what} with {v.ref('resolution.dx')} needs "
+                f"{counts}, which at {BYTES_PER_PARTICLE} bytes per particle is "
+                f"{about}{_bytes_text(need)} of memory, but only {_bytes_text(avail)} is available here")
+    else:
+        head = (f"the case has too many particles: {what} with {v.ref('resolution.dx')} needs "
+                f"{counts}, more than the {MAX_PARTICLES:,} that the int32 particle "
+                f"Ids of the output files can number")
+    if limit < 1 or not fits(coarsest):
+        v.fail(f"{head}; even the coarsest allowed spacing, resolution.dx = {_num(coarsest)} m, "
+               f"does not fit: make the tank or the water smaller"
+               + (", or use fewer boundaries.layers" if v["boundaries.layers"] > min_wall_layers(hf) else ""),
+               *keys)
+    lo, hi = dx, coarsest  # fits(hi) and not fits(lo): bisect in log space
+    for _ in range(200):
+        if hi <= lo * (1 + 1e-3):
+            break
+        mid = math.exp(0.5 * (math.log(lo) + math.log(hi)))
+        lo, hi = (lo, mid) if fits(mid) else (mid, hi)
+    suggest = _round_up(hi)
+    if not fits(suggest) or suggest > coarsest:
+        suggest = hi
+    v.fail(f"{head}; use a larger particle spacing, e.g. resolution.dx = {_num(suggest)} m "
+           f"({'about ' + _count_text(sum(estimate_particles(suggest, layers, tank, water)))} particles)",
+           *keys)
+
+
+def _rule_dambreak_size(v) -> None:
+    """The particles (water column + walls, estimated from the geometry and dx before anything is allocated) must fit in the machine's available memory at 400 bytes per particle, and number at most 2**31 - 1 (int32 Ids)."""
+    d3 = v["case.dimensions"] == 3
+    tank = ["dambreak.tank_length"] + (["dambreak.tank_width"] if d3 else []) + ["dambreak.tank_height"]
+    water = (["dambreak.column_width"] + (["dambreak.column_depth"] if d3 else [])
+             + ["dambreak.column_height"])
+    _check_size(v, tank, water, "the dam break")
+
+
+def _rule_still_water_size(v) -> None:
+    """The particles (water layer + walls, estimated from the geometry and dx before anything is allocated) must fit in the machine's available memory at 400 bytes per particle, and number at most 2**31 - 1 (int32 Ids)."""
+    d3 = v["case.dimensions"] == 3
+    horiz = ["still_water.tank_length"] + (["still_water.tank_width"] if d3 else [])
+    _check_size(v, horiz + ["still_water.tank_height"],
+                horiz + ["still_water.water_depth"], "the still-water tank")
+
+
 def _rule_output_interval(v) -> None:
     """(warning) An output.interval longer than case.end_time writes only the initial frame."""
     if v["output.interval"] > v["case.end_time"]:
@@ -455,7 +628,7 @@ SCHEMA = section(
         key("column_depth", float, 1.0, "m", "water column extent along y, at most tank_width; 3D only",
             gt=0.0, only_3d=True),
         when=("case.generator", "dambreak"),
-        rules=[_rule_dambreak_fits, _rule_dambreak_resolution],
+        rules=[_rule_dambreak_fits, _rule_dambreak_resolution, _rule_dambreak_size],
     ),
     section(
         "still_water", "Geometry of generator \"still_water\": a tank with water at rest.",
@@ -464,7 +637,7 @@ SCHEMA = section(
         key("tank_width", float, 1.0, "m", "inner width of the tank, along y; 3D only", gt=0.0, only_3d=True),
         key("water_depth", float, 0.6, "m", "depth of the water at rest", gt=0.0),
         when=("case.generator", "still_water"),
-        rules=[_rule_still_water_fits, _rule_still_water_resolution],
+        rules=[_rule_still_water_fits, _rule_still_water_resolution, _rule_still_water_size],
     ),
     section(
         "resolution", "Particle spacing and smoothing length.",
@@ -540,7 +713,22 @@ SCHEMA = section(
         key("directory", str, "",
             doc="run folder; \"\" means runs/<case.name> relative to the current directory"),
         key("interval", float, 0.05, "s", "simulated time between VTU frames", gt=0.0),
+        key("checkpoint_every", int, 10, doc="output frames between checkpoints (checkpoint.npz, "
+            "replaced atomically; one is also written when the run ends or is stopped); 0 = only then",
+            ge=0),
         rules=[_rule_output_interval],
+    ),
+    section(
+        "guards", "Checks made every step; a failed check stops the run with a diagnosis.",
+        key("density_min", float, 0.7, doc="lowest fluid density allowed, as a fraction of rho0",
+            gt=0.0, lt=1.0),
+        key("density_max", float, 1.3, doc="highest fluid density allowed, as a fraction of rho0",
+            gt=1.0),
+        key("on_escape", str, "stop", doc="what to do with fluid particles that leave the domain "
+            "or cross a wall",
+            choices={"stop": "stop the run (exit code 4) and write the offending particles",
+                     "drop": "remove them and continue, counting them in the log (DualSPHysics "
+                             "behaviour)"}),
     ),
 )
 

@@ -1,0 +1,147 @@
+"""Stability guards, checked every step at the cost of one pass over the particles.
+
+A failed guard stops the run with a message that says which check failed, when, how many particles,
+and what usually causes it; the runner then writes the last good state and the offending particles
+as VTU files and exits with the guard's own code (see :mod:`pysphysics.cli`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .jit import GUARD
+
+EXIT_DIVERGED = 3
+EXIT_PARTICLES_LOST = 4
+
+REMEDIES = {
+    "non-finite": "the time step is too large for the flow (lower time.cfl), the speed of sound is "
+                  "too low for the velocities reached (raise fluid.c0_coefficient), or the walls have "
+                  "too few layers (boundaries.layers)",
+    "density": "the flow is more violent than the weakly-compressible assumption allows at this c0 "
+               "(raise fluid.c0_coefficient), or particles are being squeezed into a wall (more wall "
+               "layers, smaller dx); widen guards.density_min/max only if you know why",
+    "dt collapse": "accelerations are blowing up: lower time.cfl, raise artificial viscosity, or "
+                   "refine dx",
+    "escaped": "particles were thrown out of the computational domain (over the walls or through a "
+               "corner): make the tank walls higher, or set guards.on_escape = \"drop\" to remove "
+               "them and continue (as DualSPHysics does)",
+    "penetrated": "fluid particles crossed a wall: use more wall layers (boundaries.layers), a "
+                  "smaller time.cfl or a higher fluid.c0_coefficient",
+}
+
+
+class GuardFailure(RuntimeError):
+    """A guard failed. ``check`` names it, ``offending`` holds the indices of the culprits."""
+
+    def __init__(self, check: str, message: str, exit_code: int, offending=None):
+        super().__init__(f"{message} Likely causes: {REMEDIES[check]}.")
+        self.check = check
+        self.exit_code = exit_code
+        self.offending = np.zeros(0, dtype=np.int64) if offending is None else offending
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Where fluid may be. ``domain_*`` is the computational box; ``wall_*`` the inner tank faces
+    (a fluid particle more than ``tolerance`` behind a face and below ``wall_top`` has penetrated)."""
+
+    domain_lower: np.ndarray
+    domain_upper: np.ndarray
+    wall_lower: np.ndarray
+    wall_upper: np.ndarray
+    wall_top: float
+    tolerance: float
+
+
+@njit(**GUARD)
+def classify_particles(pos, rho, n_fluid, dom_lo, dom_hi, wall_lo, wall_hi, wall_top, tol,
+                       rho_lo, rho_hi, flags):
+    """flags[i]: 0 ok, 1 density out of band, 2 outside the domain, 3 behind a wall.
+
+    Returns the counts (density, escaped, penetrated).
+    """
+    dim = pos.shape[0]
+    n_rho = 0
+    n_out = 0
+    n_pen = 0
+    for i in range(n_fluid):
+        f = 0
+        r = rho[i]
+        if not (r >= rho_lo and r <= rho_hi):
+            f = 1
+        outside = False
+        behind = False
+        for d in range(dim):
+            v = pos[d, i]
+            if not (v >= dom_lo[d] and v <= dom_hi[d]):
+                outside = True
+            if d < dim - 1:
+                if (v < wall_lo[d] - tol or v > wall_hi[d] + tol) and pos[dim - 1, i] < wall_top:
+                    behind = True
+            elif v < wall_lo[d] - tol:
+                behind = True
+        if outside:
+            f = 2
+        elif behind:
+            f = 3
+        flags[i] = f
+        if f == 1:
+            n_rho += 1
+        elif f == 2:
+            n_out += 1
+        elif f == 3:
+            n_pen += 1
+    return n_rho, n_out, n_pen
+
+
+class Guards:
+    """The per-step checks of one run."""
+
+    def __init__(self, bounds: Bounds, rho0: float, density_min: float, density_max: float,
+                 on_escape: str = "stop"):
+        if on_escape not in ("stop", "drop"):
+            raise ValueError("on_escape must be 'stop' or 'drop'")
+        self.bounds = bounds
+        self.rho_lo = density_min * rho0
+        self.rho_hi = density_max * rho0
+        self.density_band = (density_min, density_max)
+        self.on_escape = on_escape
+        self.dropped = 0
+        self._flags = np.zeros(0, dtype=np.uint8)
+
+    def check(self, sim):
+        """Raise :class:`GuardFailure`, or drop escaped particles when configured to."""
+        p = sim.particles
+        if self._flags.size != p.n:
+            self._flags = np.zeros(p.n, dtype=np.uint8)
+        b = self.bounds
+        n_rho, n_out, n_pen = classify_particles(
+            p.pos, p.rho, p.n_fluid, b.domain_lower, b.domain_upper, b.wall_lower, b.wall_upper,
+            b.wall_top, b.tolerance, self.rho_lo, self.rho_hi, self._flags)
+        where = f"at t = {sim.time:.6g} s, step {sim.step_count}"
+        flags = self._flags[: p.n_fluid]
+        if n_rho:
+            bad = np.flatnonzero(flags == 1)
+            lo, hi = p.rho[bad].min(), p.rho[bad].max()
+            raise GuardFailure(
+                "density",
+                f"density left the band [{self.density_band[0]:g}, {self.density_band[1]:g}] rho0 in "
+                f"{n_rho} fluid particle(s) {where} (min {lo:.6g}, max {hi:.6g} kg/m^3).",
+                EXIT_DIVERGED, bad)
+        if n_out or n_pen:
+            if self.on_escape == "drop":
+                lost = np.flatnonzero((flags == 2) | (flags == 3))
+                sim.drop_fluid(lost)
+                self.dropped += lost.size
+                return
+            if n_out:
+                raise GuardFailure(
+                    "escaped", f"{n_out} fluid particle(s) left the computational domain {where}.",
+                    EXIT_PARTICLES_LOST, np.flatnonzero(flags == 2))
+            raise GuardFailure(
+                "penetrated", f"{n_pen} fluid particle(s) crossed a wall {where}.",
+                EXIT_PARTICLES_LOST, np.flatnonzero(flags == 3))
