@@ -1,4 +1,4 @@
-"""Command line: ``pysphysics run CASE`` and ``pysphysics check CASE``.
+"""Command line: ``pysphysics run CASE``, ``pysphysics check CASE``, ``pysphysics study CASE``.
 
 Exit codes: 0 success; 2 bad input (case file, options, run directory, checkpoint); 3 the
 simulation diverged (non-finite state, density out of its band, collapsing time step); 4 particles
@@ -80,6 +80,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--overwrite", action="store_true",
                    help="replace an earlier run in the run directory (refused otherwise)")
     sub.add_parser("check", parents=[common], help="validate a case and print derived values")
+    from .study import add_study_parser
+
+    add_study_parser(sub)
     return p
 
 
@@ -94,6 +97,10 @@ def _load(args):
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    if args.command == "study":
+        from .study import run_study_command
+
+        return run_study_command(args)
     from .io.casefile import CaseError
 
     try:
