@@ -3,6 +3,9 @@
 - :class:`Symplectic`: position-Verlet / Leimkuhler symplectic scheme as in DualSPHysics
   (Leimkuhler, Reich & Skeel 1996; Monaghan 2005), two rate evaluations per step, density updated
   with the ratio form ``rho^{n+1} = rho^n (2 - eps)/(2 + eps)``, ``eps = -(drho/rho)^{n+1/2} dt``.
+- :class:`PredictorCorrector`: the predictor-corrector scheme of SPHysics (Monaghan 1989): a half
+  step with the rates at n, the rates again at n+1/2, a corrected half step, then extrapolation
+  ``phi^{n+1} = 2 phi^{n+1/2} - phi^n``; two rate evaluations per step.
 - :class:`Verlet`: the Verlet scheme of SPHysics (Verlet 1967; Gomez-Gesteira et al. 2012) with an
   Euler step every ``euler_every`` steps to keep the two interleaved solutions coupled; one rate
   evaluation per step.
@@ -86,6 +89,7 @@ class Symplectic:
 
     name = "symplectic"
     evaluations_per_step = 2
+    corrector = staticmethod(symplectic_corrector)
 
     def setup(self, particles):
         self._pos0 = np.empty_like(particles.pos)
@@ -111,9 +115,32 @@ class Symplectic:
         # Rates at n+1/2 reuse the cell order of step n: particles moved by < 0.01 h (CFL), so the
         # ranges still hold every pair inside the support except at its very edge, where W' ~ 0.
         sim.evaluate_rates()
-        symplectic_corrector(p.pos, p.vel, p.rho, sim.acc, sim.drho, p.n_fluid, dt, sim.rho0,
-                             self._pos0, self._vel0, self._rho0)
+        self.corrector(p.pos, p.vel, p.rho, sim.acc, sim.drho, p.n_fluid, dt, sim.rho0,
+                       self._pos0, self._vel0, self._rho0)
         return dt
+
+
+@njit(**SERIAL)
+def predictor_corrector_final(pos, vel, rho, acc, drho, n_fluid, dt, rho0, pos0, vel0, rho_0):
+    """Corrected half step from state n with the rates at n+1/2, then phi^{n+1} = 2 phi^{n+1/2} - phi^n."""
+    dim = pos.shape[0]
+    half = 0.5 * dt
+    for d in range(dim):
+        for i in range(n_fluid):
+            v_half = vel0[d, i] + half * acc[d, i]
+            x_half = pos0[d, i] + half * v_half
+            vel[d, i] = 2.0 * v_half - vel0[d, i]
+            pos[d, i] = 2.0 * x_half - pos0[d, i]
+    for i in range(rho.size):
+        r = 2.0 * (rho_0[i] + half * drho[i]) - rho_0[i]
+        rho[i] = r if i < n_fluid else max(r, rho0)
+
+
+class PredictorCorrector(Symplectic):
+    """SPHysics predictor-corrector; 2 rate evaluations per step."""
+
+    name = "predictor_corrector"
+    corrector = staticmethod(predictor_corrector_final)
 
 
 class Verlet:
@@ -154,4 +181,5 @@ class Verlet:
         return dt
 
 
-INTEGRATORS = {"symplectic": Symplectic, "verlet": Verlet}
+INTEGRATORS = {"symplectic": Symplectic, "verlet": Verlet,
+               "predictor_corrector": PredictorCorrector}

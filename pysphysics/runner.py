@@ -80,6 +80,9 @@ def build(case) -> Setup:
     diffusion_table = getattr(ph, ph.density_diffusion, None) if ph.density_diffusion != "none" else None
     scheme = Scheme(dim=dim, kernel=ph.kernel, viscosity=ph.viscosity, h=h,
                     alpha=art.alpha if art else 0.0, beta=art.beta if art else 0.0,
+                    nu=ph.laminar.kinematic_viscosity if ph.viscosity == "laminar" else 0.0,
+                    density_filter=ph.density_filter,
+                    filter_every=ph.shepard.every if ph.density_filter == "shepard" else 30,
                     diffusion=ph.density_diffusion,
                     delta=diffusion_table.delta if diffusion_table else 0.0,
                     c0=c0, rho0=fl.rho0, g=fl.gravity, gamma=fl.gamma)

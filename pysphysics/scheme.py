@@ -22,12 +22,13 @@ import numpy as np
 from numba import literally, njit, prange
 
 from .jit import GUARD, PARALLEL, Specialised, fmax
-from .kernels import KERNELS, SUPPORT_RADIUS, kernel_gradient, kernel_normalisation
+from .kernels import KERNELS, SUPPORT_RADIUS, kernel_gradient, kernel_normalisation, kernel_value
 from .neighbours import row_range
 
 CHUNK = 64  # particles per work item of the parallel pair loop
-from .terms import (DENSITY_DIFFUSIONS, FOURTAKAS, NO_DIFFUSION, VISCOSITIES, artificial_viscosity,
-                    continuity_term, density_diffusion, pressure_term)
+from .terms import (ARTIFICIAL_VISCOSITY, DENSITY_DIFFUSIONS, FOURTAKAS, LAMINAR_VISCOSITY,
+                    NO_DIFFUSION, VISCOSITIES, artificial_viscosity, continuity_term,
+                    density_diffusion, laminar_viscosity, pressure_term)
 
 
 @dataclass(frozen=True)
@@ -40,12 +41,15 @@ class Scheme:
     h: float
     alpha: float = 0.0  # artificial viscosity alpha
     beta: float = 0.0  # artificial viscosity beta
+    nu: float = 0.0  # kinematic viscosity (m^2/s) of the laminar model
     diffusion: str = "none"
     delta: float = 0.0  # density diffusion coefficient
     c0: float = 0.0  # reference speed of sound (m/s), used by density diffusion
     rho0: float = 1000.0
     g: float = 9.81  # gravity magnitude (m/s^2), for the hydrostatic part of Fourtakas diffusion
     gamma: float = 7.0  # Tait exponent, likewise
+    density_filter: str = "none"  # "none" or "shepard"
+    filter_every: int = 30  # steps between density filter passes
 
     def __post_init__(self):
         if self.kernel not in KERNELS:
@@ -54,6 +58,8 @@ class Scheme:
             raise ValueError(f"unknown viscosity {self.viscosity!r}")
         if self.diffusion not in DENSITY_DIFFUSIONS:
             raise ValueError(f"unknown density diffusion {self.diffusion!r}")
+        if self.density_filter not in DENSITY_FILTERS:
+            raise ValueError(f"unknown density filter {self.density_filter!r}")
         if self.diffusion != "none" and not self.c0 > 0:
             raise ValueError("density diffusion needs the speed of sound c0")
 
@@ -91,10 +97,30 @@ class Scheme:
                "pressure gradient (symmetric P/rho^2)"]
         if self.viscosity == "artificial":
             out.append(f"artificial viscosity (Monaghan; alpha={self.alpha:g}, beta={self.beta:g})")
+        if self.viscosity == "laminar":
+            out.append(f"laminar viscosity (Lo & Shao 2002; nu={self.nu:g} m^2/s)")
         if self.diffusion != "none":
             out.append(f"density diffusion ({self.diffusion}; delta={self.delta:g}, fluid-fluid pairs)")
         out.append("gravity")
+        if self.density_filter != "none":
+            out.append(f"then every {self.filter_every} steps: {self.density_filter} density filter "
+                       "(separate pass)")
         return out
+
+    def filter_density(self, particles, cells, step: int) -> bool:
+        """Apply the density filter if this step is one of its steps; True if it ran."""
+        if self.density_filter == "none" or step % self.filter_every:
+            return False
+        out = np.empty(particles.n_fluid)
+        filt = self.__dict__.get("_filter")
+        if filt is None:
+            filt = Specialised(shepard_density, self.kernel_id, self.dim)
+            object.__setattr__(self, "_filter", filt)
+        filt(particles.pos, particles.rho, particles.mass, particles.n_fluid, cells.cell,
+             cells.ncell, cells.reach, cells.fluid_start, cells.boundary_start, self.h,
+             self.kernel_alpha, out)
+        particles.rho[: particles.n_fluid] = out
+        return True
 
     def rates(self, particles, cells, p_over_rho2, sound, drho, acc, visc_max, gravity):
         """Evaluate d rho/dt (all particles) and d v/dt (fluid) into ``drho`` and ``acc``."""
@@ -107,7 +133,7 @@ class Scheme:
             particles.pos, particles.vel, particles.rho, particles.mass, p_over_rho2, sound,
             particles.n_fluid, cells.cell, cells.ncell, cells.reach, cells.fluid_start,
             cells.boundary_start,
-            self.h, self.kernel_alpha, 0.01 * self.h * self.h, self.alpha, self.beta,
+            self.h, self.kernel_alpha, 0.01 * self.h * self.h, self.alpha, self.beta, self.nu,
             self.delta * self.h * self.c0, self.hydrostatic_coefficients,
             gravity, drho, acc, visc_max,
         )
@@ -116,7 +142,8 @@ class Scheme:
 @njit(**PARALLEL)
 def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, p_over_rho2, sound,
                n_fluid, cell, ncell, reach, fluid_start, boundary_start, h, kernel_alpha, eta2,
-               visc_alpha, visc_beta, delta_h_c0, hydrostatic_coef, gravity, drho, acc, visc_max):
+               visc_alpha, visc_beta, nu0, delta_h_c0, hydrostatic_coef, gravity, drho, acc,
+               visc_max):
     """Fused gather loop: one pass over the neighbours of every particle, no atomics.
 
     Writes ``drho[i]`` for every particle, ``acc[:, i]`` (gravity included) for fluid particles and
@@ -189,7 +216,7 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
                             ar += density_diffusion(rhoi, rho[j], mj, f, r2, eta2, dz, dd,
                                                     hydrostatic_coef, diffusion_id == FOURTAKAS)
                         coef = pressure_term(pri, p_over_rho2[j])
-                        if viscosity_id == 1:
+                        if viscosity_id == ARTIFICIAL_VISCOSITY:
                             coef += artificial_viscosity(vdotr, r2, h, eta2, ci, sound[j], rhoi,
                                                          rho[j], visc_alpha, visc_beta)
                         vmax = fmax(vmax, abs(vdotr) / (r2 + eta2) if r2 < support2 else 0.0)
@@ -198,6 +225,12 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
                         az += s * dz
                         if dim == 3:
                             ay += s * dy
+                        if viscosity_id == LAMINAR_VISCOSITY:
+                            lam = laminar_viscosity(mj, f, r2, eta2, rhoi, rho[j], nu0)
+                            ax += lam * dvx
+                            az += lam * dvz
+                            if dim == 3:
+                                ay += lam * dvy
             drho[i] = ar
             visc_max[i] = vmax
             if i < n_fluid:
@@ -205,6 +238,38 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
                 if dim == 3:
                     acc[1, i] = ay + gravity[1]
                 acc[dim - 1, i] = az + gravity[dim - 1]
+
+
+DENSITY_FILTERS = ("none", "shepard")
+
+
+@njit(**PARALLEL)
+def shepard_density(kernel_id, dim, pos, rho, mass, n_fluid, cell, ncell, reach, fluid_start,
+                    boundary_start, h, kernel_alpha, out):
+    """Shepard (zeroth-order) density filter for fluid particles (Colagrossi & Landrini 2003,
+    J. Comput. Phys. 191, 448; as in SPHysics):
+
+        rho_i = sum_j m_j W_ij / sum_j (m_j / rho_j) W_ij,  j over fluid and wall particles, i included.
+    """
+    kernel_id = literally(kernel_id)
+    dim = literally(dim)
+    inv_h = 1.0 / h
+    nrows = (2 * reach + 1) ** (dim - 1)
+    for i in prange(n_fluid):
+        num = 0.0
+        den = 0.0
+        for blk in range(2):
+            start = fluid_start if blk == 0 else boundary_start
+            for row in range(nrows):
+                j0, j1 = row_range(cell[i], row, ncell, dim, start, reach)
+                for j in range(np.uint64(j0), np.uint64(j1)):
+                    r2 = 0.0
+                    for d in range(dim):
+                        r2 += (pos[d, i] - pos[d, j]) ** 2
+                    w = mass[j] * kernel_value(kernel_id, np.sqrt(r2) * inv_h, kernel_alpha)
+                    num += w
+                    den += w / rho[j]
+        out[i] = num / den
 
 
 @njit(**GUARD)

@@ -143,6 +143,7 @@ class Simulation:
         elif remaining < 2.0 * est:
             self._dt_cap = 0.5 * remaining
         dt = self.integrator.step(self)
+        self.scheme.filter_density(self.particles, self.cells, self.step_count + 1)
         self._last_dt = dt
         self.time = until if dt == remaining else self.time + dt
         self.step_count += 1

@@ -12,9 +12,11 @@ from .jit import INLINE, fmin
 
 NO_VISCOSITY = 0
 ARTIFICIAL_VISCOSITY = 1
+LAMINAR_VISCOSITY = 2
 
 #: Readable names used in case files -> internal code used to specialise the pair loop.
-VISCOSITIES = {"none": NO_VISCOSITY, "artificial": ARTIFICIAL_VISCOSITY}
+VISCOSITIES = {"none": NO_VISCOSITY, "artificial": ARTIFICIAL_VISCOSITY,
+               "laminar": LAMINAR_VISCOSITY}
 
 
 @njit(**INLINE)
@@ -39,6 +41,19 @@ def artificial_viscosity(vdotr, r2, h, eta2, c_i, c_j, rho_i, rho_j, alpha, beta
     """
     mu = fmin(h * vdotr / (r2 + eta2), 0.0)
     return (-alpha * 0.5 * (c_i + c_j) * mu + beta * mu * mu) * 2.0 / (rho_i + rho_j)
+
+
+@njit(**INLINE)
+def laminar_viscosity(m_j, f, r2, eta2, rho_i, rho_j, nu0):
+    """Laminar viscous term of Lo & Shao (2002, Appl. Ocean Res. 24, 275), after Morris et al.
+    (1997, J. Comput. Phys. 136, 214): the factor L_ij with
+
+        (d v_i/dt)_visc = sum_j m_j 4 nu0 (r_ij . grad_i W_ij) / ((rho_i + rho_j)(r_ij^2 + eta^2)) v_ij
+                        = sum_j L_ij v_ij,   L_ij = 4 nu0 m_j F r^2 / ((rho_i + rho_j)(r^2 + eta^2)),
+
+    (grad_i W = F r_ij, F <= 0: the term opposes the relative velocity).
+    """
+    return 4.0 * nu0 * m_j * f * r2 / ((rho_i + rho_j) * (r2 + eta2))
 
 
 NO_DIFFUSION = 0

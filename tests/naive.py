@@ -13,7 +13,7 @@ def gradient_factor(name, r, h, dim):
 
 
 def rates(pos, vel, rho, mass, pressure, sound, n_fluid, h, kernel, alpha, beta, gravity,
-          diffusion="none", delta=0.0, c0=0.0, rho0=1000.0):
+          diffusion="none", delta=0.0, c0=0.0, rho0=1000.0, nu=0.0):
     """drho/dt for all particles, dv/dt for fluid (WCSPH + Monaghan viscosity + dynamic walls).
 
     pos, vel: (n, dim). Boundary particles gather from fluid only; fluid from everything.
@@ -48,5 +48,10 @@ def rates(pos, vel, rho, mass, pressure, sound, n_fluid, h, kernel, alpha, beta,
     visc = np.where(vdotr < 0, (-alpha * cbar * mu + beta * mu**2) / rbar, 0.0)
     coef = pressure[:, None] / rho[:, None] ** 2 + pressure[None, :] / rho[None, :] ** 2 + visc
     acc = -np.sum(np.where(use[:, :, None], mass[None, :, None] * coef[:, :, None] * grad, 0.0), axis=1)
+    if nu:
+        # Lo & Shao (2002) laminar viscosity: sum_j m_j 4 nu (r_ij.grad W)/((rho_i+rho_j)(r^2+eta^2)) v_ij
+        rdotgrad = np.sum(rij * grad, axis=2)
+        lam = 4 * nu * mass[None, :] * rdotgrad / ((rho[:, None] + rho[None, :]) * (r**2 + eta2))
+        acc = acc + np.sum(np.where(use[:, :, None], lam[:, :, None] * vij, 0.0), axis=1)
     acc = acc + np.asarray(gravity)[None, :]
     return drho, acc[:n_fluid]

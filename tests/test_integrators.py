@@ -41,7 +41,7 @@ def run(repo, integrator, end=0.25):
     return e0, np.array(energies), com - com0, sim.step_count
 
 
-@pytest.mark.parametrize("integrator", ["symplectic", "verlet"])
+@pytest.mark.parametrize("integrator", ["symplectic", "verlet", "predictor_corrector"])
 def test_energy_is_not_created(repo, integrator):
     e0, energies, dcom, steps = run(repo, integrator)
     assert steps > 100
@@ -53,7 +53,8 @@ def test_energy_is_not_created(repo, integrator):
     assert dcom[-1] < 0 and dcom[0] > 0  # centre of mass moves down and towards the open side
 
 
-def test_integrators_agree(repo):
+@pytest.mark.parametrize("other", ["verlet", "predictor_corrector"])
+def test_integrators_agree(repo, other):
     _, _, d_sym, _ = run(repo, "symplectic")
-    _, _, d_ver, _ = run(repo, "verlet")
-    np.testing.assert_allclose(d_ver, d_sym, rtol=0.05, atol=1e-3)
+    _, _, d_other, _ = run(repo, other)
+    np.testing.assert_allclose(d_other, d_sym, rtol=0.05, atol=1e-3)

@@ -74,6 +74,27 @@ def test_pair_loop_equals_naive_rates(dim, kernel, diffusion):
     assert np.abs(ref_drho).max() > 0 and np.abs(ref_acc - g).max() > 0.1
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+def test_laminar_viscosity_equals_naive(dim):
+    ps = random_set(dim, 250, 80, seed=20 + dim)
+    h = 0.07 if dim == 2 else 0.1
+    cells = CellList(np.full(dim, -0.2), np.full(dim, 1.2), 2 * h)
+    cells.sort(ps, fluid=True, boundary=True)
+    n = ps.n
+    p, pr2, c = np.zeros(n), np.zeros(n), np.zeros(n)
+    update_pressure_terms(ps.rho, 1000.0, tait_b(1000.0, 20.0, 7.0), 7.0, 20.0, p, pr2, c)
+    nu = 0.05  # large, so the term dominates and is tested
+    s = Scheme(dim=dim, kernel="wendland_c2", viscosity="laminar", h=h, nu=nu)
+    drho, acc, vmax = np.zeros(n), np.zeros((dim, n)), np.zeros(n)
+    s.rates(ps, cells, pr2, c, drho, acc, vmax, np.zeros(dim))
+    ref = naive.rates(ps.pos.T, ps.vel.T, ps.rho, ps.mass, p, c, ps.n_fluid, h, "wendland_c2",
+                      0.0, 0.0, np.zeros(dim), nu=nu)[1]
+    inviscid = naive.rates(ps.pos.T, ps.vel.T, ps.rho, ps.mass, p, c, ps.n_fluid, h,
+                           "wendland_c2", 0.0, 0.0, np.zeros(dim))[1]
+    np.testing.assert_allclose(acc[:, : ps.n_fluid].T, ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max())
+    assert np.abs(ref - inviscid).max() > 1e-3 * np.abs(ref).max()
+
+
 def test_no_viscosity_scheme_drops_the_term():
     ps = random_set(2, 200, 50, seed=3)
     h = 0.07
@@ -93,3 +114,29 @@ def test_no_viscosity_scheme_drops_the_term():
     np.testing.assert_allclose(out["none"][:, : ps.n_fluid].T, ref, rtol=1e-9, atol=1e-9)
     assert not np.allclose(out["none"], out["artificial"])
     assert "artificial viscosity" not in " ".join(Scheme(2, "wendland_c2", "none", h).terms())
+
+
+def test_shepard_filter_equals_naive_and_keeps_a_uniform_density():
+    from pysphysics.kernels import KERNELS, kernel_normalisation, kernel_value
+
+    dim, h = 2, 0.07
+    ps = random_set(dim, 300, 100, seed=7)
+    cells = CellList(np.full(dim, -0.2), np.full(dim, 1.2), 2 * h)
+    cells.sort(ps, fluid=True, boundary=True)
+    s = Scheme(dim=dim, kernel="wendland_c2", viscosity="none", h=h, density_filter="shepard",
+               filter_every=1)
+    before = ps.rho.copy()
+    assert s.filter_density(ps, cells, step=1)
+    alpha = kernel_normalisation("wendland_c2", h, dim)
+    r = np.sqrt(np.sum((ps.pos[:, :, None] - ps.pos[:, None, :]) ** 2, axis=0))
+    w = np.vectorize(lambda q: kernel_value(KERNELS["wendland_c2"], q, alpha))(r / h) * ps.mass[None, :]
+    ref = (w.sum(axis=1) / (w / before[None, :]).sum(axis=1))[: ps.n_fluid]
+    np.testing.assert_allclose(ps.rho[: ps.n_fluid], ref, rtol=1e-12)
+    np.testing.assert_array_equal(ps.rho[ps.n_fluid:], before[ps.n_fluid:])  # walls untouched
+    ps.rho[:] = 1000.0  # a uniform density is a fixed point of the filter
+    s.filter_density(ps, cells, step=1)
+    np.testing.assert_allclose(ps.rho, 1000.0, rtol=1e-12)
+    every30 = Scheme(dim=dim, kernel="wendland_c2", viscosity="none", h=h,
+                     density_filter="shepard", filter_every=30)
+    assert not every30.filter_density(ps, cells, step=29)
+    assert every30.filter_density(ps, cells, step=60)

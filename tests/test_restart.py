@@ -22,17 +22,28 @@ def final_state(run_dir):
     return {k: (v[..., order] if v.ndim else v) for k, v in arrays.items()}, meta
 
 
+_REFERENCE = {}
+
+
+def reference_run(repo, tmp_path_factory, integrator="symplectic"):
+    """The uninterrupted run to t = 0.1 s (computed once per integrator)."""
+    if integrator not in _REFERENCE:
+        out = tmp_path_factory.mktemp(f"full_{integrator}")
+        case = load_case(repo / "cases" / "dambreak_2d.toml", COARSE + [f"time.integrator={integrator}"])
+        run_case(case, out=out, end_time=0.1)
+        _REFERENCE[integrator] = final_state(out)
+    return _REFERENCE[integrator]
+
+
 @pytest.fixture(scope="module")
 def uninterrupted(repo, tmp_path_factory):
-    out = tmp_path_factory.mktemp("full")
-    case = load_case(repo / "cases" / "dambreak_2d.toml", COARSE)
-    run_case(case, out=out, end_time=0.1)
-    return final_state(out)
+    return reference_run(repo, tmp_path_factory)
 
 
-@pytest.mark.parametrize("integrator", ["symplectic"])
-def test_stop_and_restart_gives_identical_arrays(repo, tmp_path, uninterrupted, integrator):
-    case = load_case(repo / "cases" / "dambreak_2d.toml", COARSE)
+@pytest.mark.parametrize("integrator", ["symplectic", "verlet"])
+def test_stop_and_restart_gives_identical_arrays(repo, tmp_path, tmp_path_factory, integrator):
+    uninterrupted = reference_run(repo, tmp_path_factory, integrator)
+    case = load_case(repo / "cases" / "dambreak_2d.toml", COARSE + [f"time.integrator={integrator}"])
     run_case(case, out=tmp_path, end_time=0.06)
     mid, meta = final_state(tmp_path)
     assert meta["time"] == pytest.approx(0.06)

@@ -661,12 +661,29 @@ SCHEMA = section(
                      "cubic_spline": "Monaghan & Lattanzio (1985) cubic B-spline"}),
         key("viscosity", str, "artificial", doc="viscosity model",
             choices={"artificial": "Monaghan (1992) artificial viscosity, see [physics.artificial]",
+                     "laminar": "laminar viscosity of Lo & Shao (2002) / Morris (1997), see "
+                                "[physics.laminar]",
                      "none": "inviscid"}),
+        section(
+            "laminar", "Parameters of viscosity = \"laminar\" (Lo & Shao 2002).",
+            key("kinematic_viscosity", float, 1e-6, "m^2/s", "kinematic viscosity nu0 "
+                "(water at 20 C: 1e-6)", gt=0.0),
+            when=("physics.viscosity", "laminar"),
+        ),
         section(
             "artificial", "Parameters of viscosity = \"artificial\" (Monaghan 1992).",
             key("alpha", float, 0.05, doc="linear artificial viscosity coefficient", ge=0.0),
             key("beta", float, 0.0, doc="quadratic artificial viscosity coefficient", ge=0.0),
             when=("physics.viscosity", "artificial"),
+        ),
+        key("density_filter", str, "none", doc="density re-initialisation every few steps "
+            "(SPHysics), an alternative or complement to density diffusion",
+            choices={"none": "no filter",
+                     "shepard": "Shepard (zeroth-order) filter, see [physics.shepard]"}),
+        section(
+            "shepard", "Parameters of density_filter = \"shepard\".",
+            key("every", int, 30, doc="steps between filter passes", ge=1),
+            when=("physics.density_filter", "shepard"),
         ),
         key("density_diffusion", str, "fourtakas", doc="density diffusion term in the continuity "
             "equation (smooths the pressure noise of weakly-compressible SPH)",
@@ -691,7 +708,8 @@ SCHEMA = section(
         "time", "Time integration with a variable time step.",
         key("integrator", str, "symplectic", doc="time integration scheme",
             choices={"symplectic": "symplectic position-Verlet (Leimkuhler 1996), 2nd order",
-                     "verlet": "Verlet with periodic Euler steps, see [time.verlet]"}),
+                     "verlet": "Verlet with periodic Euler steps, see [time.verlet]",
+                     "predictor_corrector": "predictor-corrector of SPHysics (Monaghan 1989)"}),
         key("cfl", float, 0.2, doc="Courant number of the variable time step", gt=0.0, le=1.0),
         key("dt_min", float, 1e-8, "s", "a time step below this is a collapse and stops the run", gt=0.0),
         section(
