@@ -80,7 +80,11 @@ def build(case) -> Setup:
     diffusion_table = getattr(ph, ph.density_diffusion, None) if ph.density_diffusion != "none" else None
     scheme = Scheme(dim=dim, kernel=ph.kernel, viscosity=ph.viscosity, h=h,
                     alpha=art.alpha if art else 0.0, beta=art.beta if art else 0.0,
-                    nu=ph.laminar.kinematic_viscosity if ph.viscosity == "laminar" else 0.0,
+                    nu=(getattr(ph, ph.viscosity).kinematic_viscosity
+                        if ph.viscosity in ("laminar", "laminar_sps") else 0.0),
+                    sps_delta=dx,
+                    smagorinsky=ph.laminar_sps.smagorinsky if ph.viscosity == "laminar_sps" else 0.12,
+                    blin=ph.laminar_sps.blin if ph.viscosity == "laminar_sps" else 0.0066,
                     density_filter=ph.density_filter,
                     filter_every=ph.shepard.every if ph.density_filter == "shepard" else 30,
                     diffusion=ph.density_diffusion,

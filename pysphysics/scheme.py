@@ -26,9 +26,10 @@ from .kernels import KERNELS, SUPPORT_RADIUS, kernel_gradient, kernel_normalisat
 from .neighbours import row_range
 
 CHUNK = 64  # particles per work item of the parallel pair loop
-from .terms import (ARTIFICIAL_VISCOSITY, DENSITY_DIFFUSIONS, FOURTAKAS, LAMINAR_VISCOSITY,
-                    NO_DIFFUSION, VISCOSITIES, artificial_viscosity, continuity_term,
-                    density_diffusion, laminar_viscosity, pressure_term)
+from .terms import (ARTIFICIAL_VISCOSITY, DENSITY_DIFFUSIONS, FOURTAKAS, LAMINAR_SPS,
+                    LAMINAR_VISCOSITY, NO_DIFFUSION, VISCOSITIES, artificial_viscosity,
+                    continuity_term, density_diffusion, laminar_viscosity, pressure_term,
+                    sps_stress_over_rho)
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,9 @@ class Scheme:
     alpha: float = 0.0  # artificial viscosity alpha
     beta: float = 0.0  # artificial viscosity beta
     nu: float = 0.0  # kinematic viscosity (m^2/s) of the laminar model
+    sps_delta: float = 0.0  # SPS filter width Delta (m), the particle spacing
+    smagorinsky: float = 0.12  # Smagorinsky constant Cs
+    blin: float = 0.0066  # C_I of the isotropic SPS part
     diffusion: str = "none"
     delta: float = 0.0  # density diffusion coefficient
     c0: float = 0.0  # reference speed of sound (m/s), used by density diffusion
@@ -97,8 +101,12 @@ class Scheme:
                "pressure gradient (symmetric P/rho^2)"]
         if self.viscosity == "artificial":
             out.append(f"artificial viscosity (Monaghan; alpha={self.alpha:g}, beta={self.beta:g})")
-        if self.viscosity == "laminar":
+        if self.viscosity in ("laminar", "laminar_sps"):
             out.append(f"laminar viscosity (Lo & Shao 2002; nu={self.nu:g} m^2/s)")
+        if self.viscosity == "laminar_sps":
+            out.insert(0, "before the loop: velocity gradient -> SPS stress (separate pass)")
+            out.append(f"SPS turbulence stress (Dalrymple & Rogers 2006; Cs={self.smagorinsky:g}, "
+                       f"C_I={self.blin:g})")
         if self.diffusion != "none":
             out.append(f"density diffusion ({self.diffusion}; delta={self.delta:g}, fluid-fluid pairs)")
         out.append("gravity")
@@ -122,6 +130,22 @@ class Scheme:
         particles.rho[: particles.n_fluid] = out
         return True
 
+    def sps_stress(self, particles, cells):
+        """tau/rho^2 per particle, shape (6, n) (zero for walls), for the SPS model."""
+        n = particles.n
+        out = self.__dict__.get("_sps")
+        if out is None or out.shape[1] != n:
+            out = np.zeros((6, n))
+            object.__setattr__(self, "_sps", out)
+        fn = self.__dict__.get("_sps_fn")
+        if fn is None:
+            fn = Specialised(sps_stress_pass, self.kernel_id, self.dim)
+            object.__setattr__(self, "_sps_fn", fn)
+        fn(particles.pos, particles.vel, particles.rho, particles.mass, particles.n_fluid,
+           cells.cell, cells.ncell, cells.reach, cells.fluid_start, cells.boundary_start, self.h,
+           self.kernel_alpha, self.sps_delta, self.smagorinsky, self.blin, out)
+        return out
+
     def rates(self, particles, cells, p_over_rho2, sound, drho, acc, visc_max, gravity):
         """Evaluate d rho/dt (all particles) and d v/dt (fluid) into ``drho`` and ``acc``."""
         loop = self.__dict__.get("_loop")
@@ -129,20 +153,21 @@ class Scheme:
             loop = Specialised(pair_rates, self.kernel_id, self.viscosity_id, self.diffusion_id,
                                self.dim)
             object.__setattr__(self, "_loop", loop)
+        sps = self.sps_stress(particles, cells) if self.viscosity == "laminar_sps" else _NO_SPS
         loop(
             particles.pos, particles.vel, particles.rho, particles.mass, p_over_rho2, sound,
             particles.n_fluid, cells.cell, cells.ncell, cells.reach, cells.fluid_start,
             cells.boundary_start,
             self.h, self.kernel_alpha, 0.01 * self.h * self.h, self.alpha, self.beta, self.nu,
             self.delta * self.h * self.c0, self.hydrostatic_coefficients,
-            gravity, drho, acc, visc_max,
+            sps, gravity, drho, acc, visc_max,
         )
 
 
 @njit(**PARALLEL)
 def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, p_over_rho2, sound,
                n_fluid, cell, ncell, reach, fluid_start, boundary_start, h, kernel_alpha, eta2,
-               visc_alpha, visc_beta, nu0, delta_h_c0, hydrostatic_coef, gravity, drho, acc,
+               visc_alpha, visc_beta, nu0, delta_h_c0, hydrostatic_coef, sps, gravity, drho, acc,
                visc_max):
     """Fused gather loop: one pass over the neighbours of every particle, no atomics.
 
@@ -225,12 +250,27 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
                         az += s * dz
                         if dim == 3:
                             ay += s * dy
-                        if viscosity_id == LAMINAR_VISCOSITY:
+                        if viscosity_id == LAMINAR_VISCOSITY or viscosity_id == LAMINAR_SPS:
                             lam = laminar_viscosity(mj, f, r2, eta2, rhoi, rho[j], nu0)
                             ax += lam * dvx
                             az += lam * dvz
                             if dim == 3:
                                 ay += lam * dvy
+                        if viscosity_id == LAMINAR_SPS:
+                            # sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad_i W_ij
+                            mf = mj * f
+                            txx = sps[0, i] + sps[0, j]
+                            txz = sps[1, i] + sps[1, j]
+                            tzz = sps[2, i] + sps[2, j]
+                            ax += mf * (txx * dx + txz * dz)
+                            az += mf * (txz * dx + tzz * dz)
+                            if dim == 3:
+                                txy = sps[3, i] + sps[3, j]
+                                tyy = sps[4, i] + sps[4, j]
+                                tyz = sps[5, i] + sps[5, j]
+                                ax += mf * txy * dy
+                                ay += mf * (txy * dx + tyy * dy + tyz * dz)
+                                az += mf * tyz * dy
             drho[i] = ar
             visc_max[i] = vmax
             if i < n_fluid:
@@ -241,6 +281,58 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
 
 
 DENSITY_FILTERS = ("none", "shepard")
+_NO_SPS = np.zeros((6, 1))  # placeholder argument when the SPS term is not in the loop
+
+
+@njit(**PARALLEL)
+def sps_stress_pass(kernel_id, dim, pos, vel, rho, mass, n_fluid, cell, ncell, reach, fluid_start,
+                    boundary_start, h, kernel_alpha, delta, cs, ci, out):
+    """Velocity gradient of each fluid particle, grad v_i = sum_j (m_j/rho_j) (v_j - v_i) (x)
+    grad_i W_ij (fluid and wall neighbours), then its SPS stress tau/rho^2 into ``out`` (6, n);
+    wall particles get zero stress."""
+    kernel_id = literally(kernel_id)
+    dim = literally(dim)
+    inv_h = 1.0 / h
+    nrows = (2 * reach + 1) ** (dim - 1)
+    for i in prange(n_fluid):
+        # g_ab = d u_a / d x_b as scalars (a heap array per particle would serialise the threads)
+        gxx = gxy = gxz = gyx = gyy = gyz = gzx = gzy = gzz = 0.0
+        xi = pos[0, i]
+        yi = pos[1, i]
+        zi = pos[dim - 1, i]
+        for blk in range(2):
+            start = fluid_start if blk == 0 else boundary_start
+            for row in range(nrows):
+                j0, j1 = row_range(cell[i], row, ncell, dim, start, reach)
+                for j in range(np.uint64(j0), np.uint64(j1)):
+                    dx = xi - pos[0, j]
+                    dz = zi - pos[dim - 1, j]
+                    r2 = dx * dx + dz * dz
+                    if dim == 3:
+                        dy = yi - pos[1, j]
+                        r2 += dy * dy
+                    f = kernel_gradient(kernel_id, np.sqrt(r2) * inv_h, kernel_alpha, h)
+                    vf = mass[j] / rho[j] * f
+                    dux = vf * (vel[0, j] - vel[0, i])
+                    duz = vf * (vel[dim - 1, j] - vel[dim - 1, i])
+                    gxx += dux * dx
+                    gxz += dux * dz
+                    gzx += duz * dx
+                    gzz += duz * dz
+                    if dim == 3:
+                        duy = vf * (vel[1, j] - vel[1, i])
+                        gxy += dux * dy
+                        gyx += duy * dx
+                        gyy += duy * dy
+                        gyz += duy * dz
+                        gzy += duz * dy
+        t = sps_stress_over_rho(gxx, gxz, gzx, gzz, gxy, gyx, gyy, gyz, gzy, dim, delta, cs, ci)
+        inv_rho = 1.0 / rho[i]
+        for k in range(6):
+            out[k, i] = t[k] * inv_rho
+    for i in range(n_fluid, rho.size):
+        for k in range(6):
+            out[k, i] = 0.0
 
 
 @njit(**PARALLEL)

@@ -8,15 +8,18 @@ from __future__ import annotations
 
 from numba import njit
 
+import numpy as np
+
 from .jit import INLINE, fmin
 
 NO_VISCOSITY = 0
 ARTIFICIAL_VISCOSITY = 1
 LAMINAR_VISCOSITY = 2
+LAMINAR_SPS = 3
 
 #: Readable names used in case files -> internal code used to specialise the pair loop.
 VISCOSITIES = {"none": NO_VISCOSITY, "artificial": ARTIFICIAL_VISCOSITY,
-               "laminar": LAMINAR_VISCOSITY}
+               "laminar": LAMINAR_VISCOSITY, "laminar_sps": LAMINAR_SPS}
 
 
 @njit(**INLINE)
@@ -54,6 +57,35 @@ def laminar_viscosity(m_j, f, r2, eta2, rho_i, rho_j, nu0):
     (grad_i W = F r_ij, F <= 0: the term opposes the relative velocity).
     """
     return 4.0 * nu0 * m_j * f * r2 / ((rho_i + rho_j) * (r2 + eta2))
+
+
+@njit(**INLINE)
+def sps_stress_over_rho(gxx, gxz, gzx, gzz, gxy, gyx, gyy, gyz, gzy, dim, delta, cs, ci):
+    """Sub-particle-scale stress tau/rho of Dalrymple & Rogers (2006, Coastal Eng. 53, 141), from
+    the velocity gradient g_ab = d u_a / d x_b (Smagorinsky closure, as in SPHysics/DualSPHysics):
+
+        S = (g + g^T)/2,  |S| = sqrt(2 S:S),  nu_t = (Cs Delta)^2 |S|,
+        tau/rho = 2 nu_t (S - tr(S)/3 I) - (2/3) C_I Delta^2 |S|^2 I.
+
+    Returns the components (xx, xz, zz, xy, yy, yz) (the y ones are 0 in 2D).
+    """
+    sxx = gxx
+    szz = gzz
+    sxz = 0.5 * (gxz + gzx)
+    syy = 0.0
+    sxy = 0.0
+    syz = 0.0
+    if dim == 3:
+        syy = gyy
+        sxy = 0.5 * (gxy + gyx)
+        syz = 0.5 * (gyz + gzy)
+    ss = sxx * sxx + syy * syy + szz * szz + 2.0 * (sxy * sxy + sxz * sxz + syz * syz)
+    s_norm = np.sqrt(2.0 * ss)
+    nu_t = (cs * delta) ** 2 * s_norm
+    iso = (sxx + syy + szz) / 3.0
+    k_iso = (2.0 / 3.0) * ci * delta * delta * s_norm * s_norm
+    return (2.0 * nu_t * (sxx - iso) - k_iso, 2.0 * nu_t * sxz, 2.0 * nu_t * (szz - iso) - k_iso,
+            2.0 * nu_t * sxy, 2.0 * nu_t * (syy - iso) - k_iso, 2.0 * nu_t * syz)
 
 
 NO_DIFFUSION = 0

@@ -12,8 +12,30 @@ def gradient_factor(name, r, h, dim):
     return np.where(r < 2 * h, f, 0.0)
 
 
+def sps_stress(pos, vel, rho, mass, n_fluid, h, kernel, delta, cs=0.12, ci=0.0066):
+    """tau/rho^2 per particle as a full (n, 3, 3) tensor (Dalrymple & Rogers 2006), walls zero."""
+    n, dim = pos.shape
+    rij = pos[:, None, :] - pos[None, :, :]
+    f = gradient_factor(kernel, np.linalg.norm(rij, axis=2), h, dim)
+    grad = f[:, :, None] * rij
+    du = vel[None, :, :] - vel[:, None, :]  # v_j - v_i
+    g = np.einsum("ij,ija,ijb->iab", mass[None, :] / rho[None, :] * np.ones((n, 1)), du, grad)
+    g3 = np.zeros((n, 3, 3))
+    idx = [0, 2] if dim == 2 else [0, 1, 2]
+    g3[np.ix_(range(n), idx, idx)] = g
+    s = 0.5 * (g3 + g3.transpose(0, 2, 1))
+    snorm = np.sqrt(2 * np.sum(s * s, axis=(1, 2)))
+    nu_t = (cs * delta) ** 2 * snorm
+    tr = np.trace(s, axis1=1, axis2=2) / 3
+    eye = np.eye(3)[None]
+    tau = (2 * nu_t[:, None, None] * (s - tr[:, None, None] * eye)
+           - (2 / 3) * ci * delta**2 * (snorm**2)[:, None, None] * eye)
+    tau[n_fluid:] = 0.0
+    return (tau / rho[:, None, None])[:, idx][:, :, idx]  # the formula gives tau/rho
+
+
 def rates(pos, vel, rho, mass, pressure, sound, n_fluid, h, kernel, alpha, beta, gravity,
-          diffusion="none", delta=0.0, c0=0.0, rho0=1000.0, nu=0.0):
+          diffusion="none", delta=0.0, c0=0.0, rho0=1000.0, nu=0.0, sps_delta=0.0):
     """drho/dt for all particles, dv/dt for fluid (WCSPH + Monaghan viscosity + dynamic walls).
 
     pos, vel: (n, dim). Boundary particles gather from fluid only; fluid from everything.
@@ -53,5 +75,10 @@ def rates(pos, vel, rho, mass, pressure, sound, n_fluid, h, kernel, alpha, beta,
         rdotgrad = np.sum(rij * grad, axis=2)
         lam = 4 * nu * mass[None, :] * rdotgrad / ((rho[:, None] + rho[None, :]) * (r**2 + eta2))
         acc = acc + np.sum(np.where(use[:, :, None], lam[:, :, None] * vij, 0.0), axis=1)
+    if sps_delta:
+        t = sps_stress(pos, vel, rho, mass, n_fluid, h, kernel, sps_delta)
+        pair = t[:, None, :, :] + t[None, :, :, :]
+        term = np.einsum("ijab,ijb->ija", pair, grad) * mass[None, :, None]
+        acc = acc + np.sum(np.where(use[:, :, None], term, 0.0), axis=1)
     acc = acc + np.asarray(gravity)[None, :]
     return drho, acc[:n_fluid]

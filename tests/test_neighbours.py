@@ -95,6 +95,27 @@ def test_laminar_viscosity_equals_naive(dim):
     assert np.abs(ref - inviscid).max() > 1e-3 * np.abs(ref).max()
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+def test_sps_turbulence_equals_naive(dim):
+    ps = random_set(dim, 200, 60, seed=30 + dim)
+    h = 0.08 if dim == 2 else 0.12
+    cells = CellList(np.full(dim, -0.2), np.full(dim, 1.2), 2 * h)
+    cells.sort(ps, fluid=True, boundary=True)
+    n = ps.n
+    p, pr2, c = np.zeros(n), np.zeros(n), np.zeros(n)
+    # No pressure, water viscosity and a wide filter: the SPS stress dominates what is compared.
+    nu, delta = 1e-6, 1.0
+    s = Scheme(dim=dim, kernel="wendland_c2", viscosity="laminar_sps", h=h, nu=nu, sps_delta=delta)
+    drho, acc, vmax = np.zeros(n), np.zeros((dim, n)), np.zeros(n)
+    s.rates(ps, cells, pr2, c, drho, acc, vmax, np.zeros(dim))
+    args = (ps.pos.T, ps.vel.T, ps.rho, ps.mass, p, c, ps.n_fluid, h, "wendland_c2", 0.0, 0.0,
+            np.zeros(dim))
+    ref = naive.rates(*args, nu=nu, sps_delta=delta)[1]
+    laminar_only = naive.rates(*args, nu=nu)[1]
+    np.testing.assert_allclose(acc[:, : ps.n_fluid].T, ref, rtol=1e-8, atol=1e-8 * np.abs(ref).max())
+    assert np.abs(ref - laminar_only).max() > 1e-3 * np.abs(ref).max()
+
+
 def test_no_viscosity_scheme_drops_the_term():
     ps = random_set(2, 200, 50, seed=3)
     h = 0.07

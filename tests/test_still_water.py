@@ -60,3 +60,29 @@ def test_water_stays_still_and_in_the_tank(settled):
     top = np.sort(p.pos[-1, :nf])[-int(setup.scene.tank_upper[0] / dx):].mean() + dx / 2
     assert abs(top - H) < dx
     np.testing.assert_allclose(p.mass.sum(), setup.particles.mass.sum())
+
+
+@pytest.mark.slow
+def test_long_still_water_run_stays_still(repo):
+    """50 sqrt(H/g) of still water: kinetic energy does not grow, the surface drifts < 0.5 dx."""
+    case = load_case(repo / "cases" / "still_water_2d.toml", ["resolution.dx=0.02"])
+    setup = build(case)
+    sim, p = setup.simulation, setup.particles
+    nf, dx = p.n_fluid, case.resolution.dx
+    H, g = setup.scene.water_height, case.fluid.gravity
+    t_end = 50 * np.sqrt(H / g)
+    ncol = int(round(setup.scene.tank_upper[0] / dx))
+
+    def surface():
+        return np.sort(p.pos[-1, :nf])[-ncol:].mean() + dx / 2
+
+    s0 = surface()
+    ke = []
+    for t in np.linspace(t_end / 20, t_end, 20):
+        sim.run(t)
+        v = p.vel[:, :nf]
+        ke.append(0.5 * np.sum(p.mass[:nf] * np.sum(v * v, axis=0)))
+    ke = np.array(ke)
+    assert ke[10:].max() <= ke[:10].max()  # no growth over the second half
+    assert abs(surface() - s0) < 0.5 * dx
+    assert fluid_outside_tank(setup) == 0

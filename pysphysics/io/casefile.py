@@ -31,7 +31,46 @@ __all__ = ["CaseError", "Case", "Node", "Override", "load_case", "parse_override
 
 
 class CaseError(ValueError):
-    """A case file or override is invalid.  ``str(err)`` is the user message."""
+    """A case file or override is invalid.  ``str(err)`` is the user message.
+
+    The message is always one paragraph: line breaks and other control
+    characters from the input (a quoted TOML key, a --set text) are shown
+    escaped, as in TOML (``\\n``).
+    """
+
+    def __init__(self, message: str = "invalid case"):
+        super().__init__(_one_line(str(message)))
+
+
+#: characters that break a line (str.splitlines) or are invisible controls
+_BREAKS = re.compile("[\x00-\x1f\x7f-\x9f\u2028\u2029]")
+
+
+def _one_line(text: str) -> str:
+    """``text`` with control characters and line breaks escaped (\\n, \\t, \\u2028 ...)."""
+    named = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
+    return _BREAKS.sub(lambda m: named.get(m.group(), f"\\u{ord(m.group()):04x}"), text)
+
+
+#: deepest nesting of tables and arrays accepted (a case needs 3: [physics.artificial] keys)
+MAX_DEPTH = 32
+
+
+def _depth_exceeds(value: Any, limit: int = MAX_DEPTH) -> bool:
+    """True if tables/arrays in ``value`` nest deeper than ``limit`` (iterative: no recursion)."""
+    stack = [(value, 0)]
+    while stack:
+        item, depth = stack.pop()
+        if isinstance(item, dict):
+            children = item.values()
+        elif isinstance(item, (list, tuple)):
+            children = item
+        else:
+            continue
+        if depth >= limit:
+            return True
+        stack.extend((c, depth + 1) for c in children)
+    return False
 
 
 # --------------------------------------------------------------------------
@@ -48,10 +87,10 @@ class Override:
 
     @property
     def source(self) -> str:
-        return f"--set {self.key}={self.text}"
+        return _one_line(f"--set {self.key}={self.text}")
 
     def __str__(self) -> str:
-        return f"{self.key}={self.text}"
+        return _one_line(f"{self.key}={self.text}")
 
 
 _KEY_RE = re.compile(r"^[A-Za-z0-9_-]+(\.[A-Za-z0-9_-]+)*$")
@@ -62,7 +101,13 @@ def _as_list(overrides) -> list:
         return []
     if isinstance(overrides, (str, Override)):  # a single "KEY=VALUE", not its characters
         return [overrides]
-    return list(overrides)
+    if isinstance(overrides, (bytes, bytearray, dict)):
+        raise CaseError(f"overrides must be a list of 'KEY=VALUE' strings (--set), got {overrides!r:.80}")
+    try:
+        return list(overrides)
+    except TypeError:
+        raise CaseError(f"overrides must be a list of 'KEY=VALUE' strings (--set), "
+                        f"got {overrides!r:.80}") from None
 
 
 def parse_override(spec: str | Override) -> Override:
@@ -92,9 +137,17 @@ def parse_override(spec: str | Override) -> Override:
             parsed = tomllib.loads(f"v = {text}")
         except tomllib.TOMLDecodeError:
             pass
+        except RecursionError:
+            raise CaseError(f"--set {spec}: the value is nested too deeply "
+                            f"(at most {MAX_DEPTH} levels of arrays/tables)") from None
+        except ValueError as exc:  # e.g. an integer of more than 4300 digits
+            raise CaseError(f"--set {spec}: the value cannot be read: {str(exc).split(';')[0]}") from None
         else:
             if list(parsed) == ["v"]:
                 value = parsed["v"]
+                if _depth_exceeds(value):
+                    raise CaseError(f"--set {spec}: the value is nested too deeply "
+                                    f"(at most {MAX_DEPTH} levels of arrays/tables)")
     return Override(name, value, text)
 
 
@@ -196,6 +249,8 @@ class Case(Node):
                   overrides: Iterable[str | Override] = ()) -> "Case":
         """Validate a nested dict (as read from TOML) like a case file."""
         src = Path(source) if source is not None else None
+        if isinstance(data, dict) and _depth_exceeds(data):  # before deepcopy, which recurses
+            return _build(data, src, [])  # raises the CaseError
         return _build(copy.deepcopy(data), src, [parse_override(o) for o in _as_list(overrides)])
 
     def with_overrides(self, overrides: Iterable[str | Override]) -> "Case":
@@ -227,11 +282,11 @@ class Case(Node):
     def to_toml(self) -> str:
         """The resolved case as TOML text: every key that applies, with its value."""
         lines = ["# Resolved pysphysics case: every key with its effective value.",
-                 f"# source: {self.source if self.source else '(none)'}"]
+                 _one_line(f"# source: {self.source if self.source else '(none)'}")]
         if self.overrides:
             lines.append("# overrides: " + " ".join(o.source for o in self.overrides))
         for w in self.warnings:
-            lines.append(f"# warning: {w}")
+            lines.append(_one_line(f"# warning: {w}"))
 
         def emit(node: Node, sec: Section) -> None:
             lines.append("")
@@ -281,6 +336,8 @@ def _read_toml(path: Path) -> dict:
         raise CaseError(f"case file '{path}' is a directory; give the path of a .toml file") from None
     except OSError as exc:
         raise CaseError(f"cannot read case file '{path}': {exc.strerror or exc}") from None
+    except ValueError as exc:  # e.g. an embedded NUL character in the path
+        raise CaseError(f"cannot read case file {str(path)!r}: {exc}") from None
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -289,6 +346,9 @@ def _read_toml(path: Path) -> dict:
                         f"TOML files must be UTF-8") from None
     try:
         return tomllib.loads(text)
+    except RecursionError:
+        raise CaseError(f"case file '{path}' is nested too deeply (arrays or inline tables inside "
+                        f"each other); a case file needs at most 3 levels") from None
     except tomllib.TOMLDecodeError as exc:
         msg = str(exc).splitlines()[0] if str(exc) else "syntax error"
         lineno = getattr(exc, "lineno", None)
@@ -301,6 +361,8 @@ def _read_toml(path: Path) -> dict:
             if 1 <= lineno <= len(src_lines):
                 shown = f"; line {lineno} reads: {src_lines[lineno - 1].strip()!r}"
         raise CaseError(f"case file '{path}' is not valid TOML: {msg}{shown}") from None
+    except ValueError as exc:  # not a TOMLDecodeError: e.g. an integer of more than 4300 digits
+        raise CaseError(f"case file '{path}' cannot be read as TOML: {str(exc).split(';')[0]}") from None
 
 
 def _missing_file_message(path: Path) -> str:
@@ -371,7 +433,7 @@ def _unknown_name_message(sec: Section, name: str, value: Any) -> str:
     full = _join(sec.path, name)
     is_table = isinstance(value, dict)
     what = f"table [{full}]" if is_table else f"key '{full}'"
-    given = "" if is_table else f" (value {format_value(value)})"
+    given = "" if is_table else f" ({describe_value(value)})"
     local = _did_you_mean(name, sec.names())
     hint = None
     if local is not None:
@@ -390,6 +452,8 @@ def _unknown_name_message(sec: Section, name: str, value: Any) -> str:
     if hint is not None:
         shown = f"[{hint}]" if _schema.find_section(hint) is not None else hint
         text += f"; did you mean '{shown}'?"
+    else:
+        text += "."
     valid = [f"[{_join(sec.path, s)}]" for s in sec.sections] if (is_table or not sec.path) else []
     valid += [k for k in sec.keys]
     if valid:
@@ -507,6 +571,9 @@ def _build(raw: Any, source: Path | None, overrides: list[Override]) -> Case:
     ctx = _Ctx(source)
     if not isinstance(raw, dict):
         raise CaseError(f"{ctx.file_label}: expected a table of case sections, got {describe_value(raw)}")
+    if _depth_exceeds(raw):
+        raise CaseError(f"{ctx.file_label}: tables or arrays are nested more than {MAX_DEPTH} levels "
+                        f"deep; a case file needs at most 3")
     given: dict[str, Any] = {}
     _walk_file(ctx, SCHEMA, raw, given, frozenset(o.key for o in overrides))
     for ov in overrides:

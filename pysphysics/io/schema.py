@@ -663,7 +663,19 @@ SCHEMA = section(
             choices={"artificial": "Monaghan (1992) artificial viscosity, see [physics.artificial]",
                      "laminar": "laminar viscosity of Lo & Shao (2002) / Morris (1997), see "
                                 "[physics.laminar]",
+                     "laminar_sps": "laminar viscosity plus sub-particle-scale turbulence "
+                                    "(Dalrymple & Rogers 2006), see [physics.laminar_sps]",
                      "none": "inviscid"}),
+        section(
+            "laminar_sps", "Parameters of viscosity = \"laminar_sps\" (Dalrymple & Rogers 2006; "
+            "the SPS filter width is the particle spacing dx).",
+            key("kinematic_viscosity", float, 1e-6, "m^2/s", "kinematic viscosity nu0 "
+                "(water at 20 C: 1e-6)", gt=0.0),
+            key("smagorinsky", float, 0.12, doc="Smagorinsky constant Cs", gt=0.0, le=1.0),
+            key("blin", float, 0.0066, doc="constant C_I of the isotropic SPS stress", ge=0.0,
+                le=1.0),
+            when=("physics.viscosity", "laminar_sps"),
+        ),
         section(
             "laminar", "Parameters of viscosity = \"laminar\" (Lo & Shao 2002).",
             key("kinematic_viscosity", float, 1e-6, "m^2/s", "kinematic viscosity nu0 "

@@ -239,21 +239,71 @@ def read_pvd(pvd_path: str | os.PathLike) -> list[tuple[float, Path]]:
     """Return ``[(time, absolute path of the dataset file), ...]`` from a ``.pvd`` collection.
 
     Entries are returned in file order; relative ``file`` attributes are resolved against the
-    directory holding the ``.pvd`` (as ParaView does).
+    directory holding the ``.pvd`` (as ParaView does). The input is not trusted: a missing, empty
+    or non-XML file, one that is not a VTK Collection, lists no ``DataSet``, has an entry without a
+    finite ``timestep`` or a ``file``, or names files that do not exist raises
+    :class:`pysphysics.post.results.ResultsError` (a ``ValueError``) naming the ``.pvd``.
     """
+    from pysphysics.post.results import ResultsError
+
     pvd_path = Path(pvd_path)
     out = []
     for t, name in _read_pvd_raw(pvd_path):
         f = Path(name)
         out.append((t, f if f.is_absolute() else pvd_path.parent / f))
+    if not out:
+        raise ResultsError(f"PVD file '{pvd_path}' lists no DataSet: the series has no frames.")
+    missing = [f for _, f in out if not _is_file(f)]
+    if missing:
+        more = f" and {len(missing) - 1} more" if len(missing) > 1 else ""
+        raise ResultsError(f"PVD file '{pvd_path}' names {len(missing)} of its {len(out)} frame files that "
+                           f"do not exist: '{missing[0]}'{more}.")
     return out
 
 
+def _is_file(path: Path) -> bool:
+    try:
+        return path.is_file()
+    except (OSError, ValueError):  # e.g. a name too long for the file system
+        return False
+
+
 def _read_pvd_raw(pvd_path: Path) -> list[tuple[float, str]]:
-    root = ET.parse(pvd_path).getroot()
+    """``[(timestep, file attribute), ...]`` of a ``.pvd``; raises ResultsError (a ValueError)
+    if the file is missing, empty, not XML or not a well-formed VTK Collection."""
+    from pysphysics.post.results import ResultsError
+
+    what = f"PVD file '{pvd_path}'"
+    try:
+        data = pvd_path.read_bytes()
+    except FileNotFoundError:
+        raise ResultsError(f"{what} does not exist.") from None
+    except IsADirectoryError:
+        raise ResultsError(f"{what} is a directory, not a file.") from None
+    except OSError as exc:
+        raise ResultsError(f"{what} cannot be read: {exc.strerror or exc}.") from None
+    if not data.strip():
+        raise ResultsError(f"{what} is empty.")
+    try:
+        root = ET.fromstring(data)
+    except ET.ParseError as exc:
+        raise ResultsError(f"{what} is not valid XML ({exc}); it may be truncated or not a .pvd.") from None
     if root.tag != "VTKFile" or root.get("type") != "Collection":
-        raise ValueError(f"{pvd_path} is not a VTK Collection (.pvd) file")
-    return [(float(ds.get("timestep", "0")), ds.get("file", "")) for ds in root.iter("DataSet")]
+        raise ResultsError(f"{what} is not a VTK Collection (.pvd) file (its root element is "
+                           f"<{root.tag[:40]}> of type {root.get('type')!r:.40}).")
+    out = []
+    for i, ds in enumerate(root.iter("DataSet")):
+        ts, name = ds.get("timestep", "0"), ds.get("file")
+        try:
+            t = float(ts)
+        except ValueError:
+            t = math.nan
+        if not math.isfinite(t):
+            raise ResultsError(f"{what} is corrupt: DataSet {i} has timestep {ts!r:.40}, not a finite number.")
+        if not name:
+            raise ResultsError(f"{what} is corrupt: DataSet {i} (timestep {t!r}) names no file.")
+        out.append((t, name))
+    return out
 
 
 def _pvd_text(entries: Sequence[tuple[float, str]]) -> str:

@@ -97,13 +97,24 @@ def surge_front(points: np.ndarray, types: np.ndarray, fluid_type: int = 0) -> f
 def front_series_from_run(
     run_dir: str | os.PathLike, name: str = "particles", fluid_type: int = 0
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``(t, x_front)`` over all frames of a run directory (or ``.pvd``), via the ``Type`` array."""
-    from pysphysics.post.results import iter_series
+    """``(t, x_front)`` over all frames of a run directory (or ``.pvd``), via the ``Type`` array.
+
+    Raises :class:`pysphysics.post.results.ResultsError` naming the file for a frame without a
+    ``Type`` array or without fluid particles (and for any missing or corrupt file).
+    """
+    from pysphysics.post.results import ResultsError, iter_series
 
     t, x = [], []
     for fr in iter_series(run_dir, name):
+        if "Type" not in fr.arrays:
+            present = ", ".join(sorted(fr.arrays)) or "none"
+            raise ResultsError(f"VTU file '{fr.path}' has no 'Type' point array, needed to tell the "
+                               f"fluid from the walls (its point arrays: {present}).")
+        try:
+            x.append(surge_front(fr.points, fr.arrays["Type"], fluid_type))
+        except ValueError as exc:
+            raise ResultsError(f"VTU file '{fr.path}' cannot give a surge front: {exc}.") from None
         t.append(fr.time)
-        x.append(surge_front(fr.points, fr.arrays["Type"], fluid_type))
     return np.array(t), np.array(x)
 
 

@@ -7,11 +7,18 @@ frame with zero particles, VTK can).
 
 Points come back as stored, ``(N, 3)``; for a 2D run the middle (y) column is zero and
 :func:`points_2d` / :func:`vector_2d` give back the solver's ``(x, z)`` layout.
+
+Nothing read is trusted: a missing, empty, truncated or corrupt ``.vtu`` or ``.pvd``, a ``.pvd``
+that lists no frames or names missing files, and a run directory without a ``.pvd`` all raise
+:class:`ResultsError` (a ``ValueError``) with one sentence naming the file and what is wrong.
 """
 
 from __future__ import annotations
 
+import logging
 import os
+import warnings
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterator
@@ -20,7 +27,11 @@ import numpy as np
 
 from pysphysics.io.vtk_output import read_pvd
 
-__all__ = ["Frame", "read_frame", "iter_series", "read_series", "series_index", "points_2d", "vector_2d"]
+__all__ = ["ResultsError", "Frame", "read_frame", "iter_series", "read_series", "series_index", "points_2d", "vector_2d"]
+
+
+class ResultsError(ValueError):
+    """A result file or run directory is missing, empty, truncated or corrupt; the message names it."""
 
 
 @dataclass
@@ -36,24 +47,101 @@ class Frame:
         return self.arrays[name]
 
 
+def _check_vtu_file(path: Path) -> int:
+    """Check that ``path`` is a complete VTK XML UnstructuredGrid file; return its number of points."""
+    try:
+        size = path.stat().st_size
+    except FileNotFoundError:
+        raise ResultsError(f"VTU file '{path}' does not exist.") from None
+    except OSError as exc:
+        raise ResultsError(f"VTU file '{path}' cannot be read: {exc.strerror or exc}.") from None
+    if path.is_dir():
+        raise ResultsError(f"VTU file '{path}' is a directory, not a file.")
+    if size == 0:
+        raise ResultsError(f"VTU file '{path}' is empty (0 bytes).")
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise ResultsError(f"VTU file '{path}' is truncated or corrupt: it is not complete XML "
+                           f"({exc}).") from None
+    except OSError as exc:
+        raise ResultsError(f"VTU file '{path}' cannot be read: {exc.strerror or exc}.") from None
+    if root.tag != "VTKFile" or root.get("type") != "UnstructuredGrid":
+        raise ResultsError(f"VTU file '{path}' is not a VTK UnstructuredGrid file (its root element is "
+                           f"<{root.tag[:40]}> of type {root.get('type')!r:.40}).")
+    pieces = root.findall("./UnstructuredGrid/Piece")
+    if not pieces:
+        raise ResultsError(f"VTU file '{path}' is corrupt: it has no <Piece> of particles.")
+    try:
+        n = sum(int(p.get("NumberOfPoints", "")) for p in pieces)
+    except ValueError:
+        raise ResultsError(f"VTU file '{path}' is corrupt: a <Piece> has no valid NumberOfPoints.") from None
+    if n < 0:
+        raise ResultsError(f"VTU file '{path}' is corrupt: it has a negative NumberOfPoints.")
+    return n
+
+
+def _first_line(text: str) -> str:
+    lines = [ln.strip() for ln in str(text).splitlines() if ln.strip() and not ln.startswith("ERROR: In")]
+    return (lines[0] if lines else str(text).strip())[:200]
+
+
+def _drop_pyvista_records(record: logging.LogRecord) -> bool:
+    """Root-logger filter used while reading: pyvista logs VTK's read errors there; they are
+    turned into a ResultsError instead."""
+    return "pyvista" not in record.pathname
+
+
 def _read_vtu(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray], float | None]:
+    n = _check_vtu_file(path)
     try:
         import pyvista as pv
     except ImportError:  # pragma: no cover - exercised only without pyvista
         pv = None
-    if pv is not None:
-        mesh = pv.read(str(path))
-        pts = np.array(mesh.points)
-        arrays = {k: np.array(mesh.point_data[k]) for k in mesh.point_data.keys()}
-        t = mesh.field_data["TimeValue"][0] if "TimeValue" in mesh.field_data else None
-    else:
-        import meshio
+    try:
+        if pv is not None:
+            # VTK reports a corrupt payload on its logger, not as an exception: catch and silence it
+            root_logger = logging.getLogger()
+            root_logger.addFilter(_drop_pyvista_records)
+            try:
+                with warnings.catch_warnings(), pv.vtk_verbosity("off"), \
+                        pv.VtkErrorCatcher(raise_errors=False, send_to_logging=False) as caught:
+                    warnings.simplefilter("ignore")
+                    mesh = pv.read(str(path))
+            finally:
+                root_logger.removeFilter(_drop_pyvista_records)
+            errors = [e for e in caught.events if getattr(e, "kind", "ERROR") == "ERROR"]
+            if errors:
+                raise ResultsError(f"VTU file '{path}' is corrupt: VTK reports "
+                                   f"\"{_first_line(errors[0].alert if hasattr(errors[0], 'alert') else errors[0])}\".")
+            pts = np.array(mesh.points)
+            arrays = {k: np.array(mesh.point_data[k]) for k in mesh.point_data.keys()}
+            tv = mesh.field_data["TimeValue"] if "TimeValue" in mesh.field_data else None
+        else:
+            import meshio
 
-        mesh = meshio.read(path)
-        pts = np.asarray(mesh.points)
-        arrays = {k: np.asarray(v) for k, v in mesh.point_data.items()}
-        t = mesh.field_data["TimeValue"].ravel()[0] if "TimeValue" in mesh.field_data else None
-    return pts, arrays, (None if t is None else float(t))
+            mesh = meshio.read(path)
+            pts = np.asarray(mesh.points)
+            arrays = {k: np.asarray(v) for k, v in mesh.point_data.items()}
+            tv = mesh.field_data["TimeValue"] if "TimeValue" in mesh.field_data else None
+    except ResultsError:
+        raise
+    except Exception as exc:  # any reader failure on a damaged file
+        raise ResultsError(f"VTU file '{path}' is corrupt: the reader failed with "
+                           f"{type(exc).__name__}: {_first_line(exc)}.") from None
+    if pts.ndim != 2 or pts.shape != (n, 3):
+        raise ResultsError(f"VTU file '{path}' is corrupt: it declares {n} points but {pts.shape[0] if pts.ndim else 0} "
+                           f"could be read.")
+    for name, a in arrays.items():
+        if a.shape[:1] != (n,):
+            raise ResultsError(f"VTU file '{path}' is corrupt: point array {name!r} has {a.shape[0] if a.ndim else 0} "
+                               f"values for {n} points.")
+    t = None
+    if tv is not None:
+        tv = np.asarray(tv).ravel()
+        if tv.size and np.isfinite(tv[0]):
+            t = float(tv[0])
+    return pts, arrays, t
 
 
 def read_frame(path: str | os.PathLike, time: float | None = None) -> Frame:
@@ -68,9 +156,15 @@ def read_frame(path: str | os.PathLike, time: float | None = None) -> Frame:
 def _pvd_of(run_dir_or_pvd: str | os.PathLike, name: str) -> Path:
     p = Path(run_dir_or_pvd)
     if p.is_dir():
-        p = p / f"{name}.pvd"
+        pvd = p / f"{name}.pvd"
+        if not pvd.exists():
+            found = sorted(q.name for q in p.glob("*.pvd"))
+            other = f"; it has {', '.join(found[:5])}" if found else ""
+            raise ResultsError(f"run directory '{p}' has no particle series '{pvd.name}' (no frame was "
+                               f"written there, or it is not a run directory{other}).")
+        return pvd
     if not p.exists():
-        raise FileNotFoundError(f"no particle series at {p}")
+        raise ResultsError(f"no particle series at '{p}': neither a run directory nor a .pvd file exists there.")
     return p
 
 
