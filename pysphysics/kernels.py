@@ -9,6 +9,8 @@ References
 - Wendland (1995), Adv. Comput. Math. 4, 389-396; normalisation as in Dehnen & Aly (2012),
   MNRAS 425, 1068: 2D ``7/(4 pi h^2)``, 3D ``21/(16 pi h^3)`` for W = alpha (1 - q/2)^4 (2q + 1).
 - Monaghan & Lattanzio (1985), A&A 149, 135 (cubic B-spline): 2D ``10/(7 pi h^2)``, 3D ``1/(pi h^3)``.
+- Morris, Fox & Zhu (1997), J. Comput. Phys. 136, 214 (quintic spline, support 3h): 2D
+  ``7/(478 pi h^2)``, 3D ``1/(120 pi h^3)``.
 """
 
 from __future__ import annotations
@@ -19,13 +21,20 @@ from numba import njit
 
 from .jit import INLINE, fmax
 
+from .kernel_support import SUPPORT_RADIUS
+
 WENDLAND_C2 = 0
 CUBIC_SPLINE = 1
+QUINTIC_SPLINE = 2
 
 #: Readable names used in case files -> internal code used to specialise the compiled pair loop.
-KERNELS = {"wendland_c2": WENDLAND_C2, "cubic_spline": CUBIC_SPLINE}
+KERNELS = {"wendland_c2": WENDLAND_C2, "cubic_spline": CUBIC_SPLINE,
+           "quintic_spline": QUINTIC_SPLINE}
 
-SUPPORT_RADIUS = 2.0  # in units of h, for every kernel here
+
+def support_radius(kernel: str) -> float:
+    """Support radius of ``kernel`` in units of h (W = 0 beyond it)."""
+    return SUPPORT_RADIUS[kernel]
 
 
 def kernel_normalisation(kernel: str, h: float, dim: int) -> float:
@@ -36,6 +45,8 @@ def kernel_normalisation(kernel: str, h: float, dim: int) -> float:
         return 7.0 / (4.0 * math.pi * h**2) if dim == 2 else 21.0 / (16.0 * math.pi * h**3)
     if kernel == "cubic_spline":
         return 10.0 / (7.0 * math.pi * h**2) if dim == 2 else 1.0 / (math.pi * h**3)
+    if kernel == "quintic_spline":
+        return 7.0 / (478.0 * math.pi * h**2) if dim == 2 else 1.0 / (120.0 * math.pi * h**3)
     raise ValueError(f"unknown kernel {kernel!r}; expected one of {sorted(KERNELS)}")
 
 
@@ -72,10 +83,34 @@ def cubic_spline_gradient(q, alpha, h):
 
 
 @njit(**INLINE)
+def quintic_spline(q, alpha):
+    """Quintic spline: alpha [(3-q)^5 - 6 (2-q)^5 + 15 (1-q)^5], each bracket taken as 0 when
+    negative (support 3h)."""
+    a = fmax(3.0 - q, 0.0)
+    b = fmax(2.0 - q, 0.0)
+    c = fmax(1.0 - q, 0.0)
+    return alpha * (a**5 - 6.0 * b**5 + 15.0 * c**5)
+
+
+@njit(**INLINE)
+def quintic_spline_gradient(q, alpha, h):
+    """Gradient factor F = (dW/dq)/(h^2 q), dW/dq = -5 alpha [(3-q)^4 - 6 (2-q)^4 + 15 (1-q)^4];
+    dW/dq vanishes exactly at q = 0 (-405 + 480 - 75), so q is floored to keep F finite there."""
+    a = fmax(3.0 - q, 0.0)
+    b = fmax(2.0 - q, 0.0)
+    c = fmax(1.0 - q, 0.0)
+    a2, b2, c2 = a * a, b * b, c * c
+    dwdq = -5.0 * alpha * (a2 * a2 - 6.0 * b2 * b2 + 15.0 * c2 * c2)
+    return dwdq / (fmax(q, 1e-12) * h * h)
+
+
+@njit(**INLINE)
 def kernel_value(kernel_id, q, alpha):
     """W for the kernel selected by ``kernel_id`` (a compile-time constant in the pair loop)."""
     if kernel_id == WENDLAND_C2:
         return wendland_c2(q, alpha)
+    if kernel_id == QUINTIC_SPLINE:
+        return quintic_spline(q, alpha)
     return cubic_spline(q, alpha)
 
 
@@ -84,4 +119,6 @@ def kernel_gradient(kernel_id, q, alpha, h):
     """Gradient factor F (``grad W = F r_ij``) for the kernel selected by ``kernel_id``."""
     if kernel_id == WENDLAND_C2:
         return wendland_c2_gradient(q, alpha, h)
+    if kernel_id == QUINTIC_SPLINE:
+        return quintic_spline_gradient(q, alpha, h)
     return cubic_spline_gradient(q, alpha, h)

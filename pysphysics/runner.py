@@ -23,7 +23,7 @@ from .cases import GENERATORS
 from .eos import hydrostatic_density, speed_of_sound, tait_b
 from .integrators import INTEGRATORS
 from .io.schema import min_wall_layers
-from .kernels import SUPPORT_RADIUS
+from .kernels import support_radius
 from .neighbours import CellList
 from .particles import ParticleSet
 from .scheme import Scheme
@@ -62,7 +62,7 @@ def build(case) -> Setup:
     dim = case.case.dimensions
     dx = case.resolution.dx
     h = case.resolution.h_factor * dx
-    layers = case.boundaries.layers or min_wall_layers(case.resolution.h_factor)
+    layers = case.boundaries.layers or min_wall_layers(case.resolution.h_factor, case.physics.kernel)
     gen_name, gen_args = _generator_arguments(case, dim, dx, layers)
     scene = GENERATORS[gen_name](**gen_args)
 
@@ -71,7 +71,8 @@ def build(case) -> Setup:
     b = tait_b(fl.rho0, c0, fl.gamma)
     rho_fluid = hydrostatic_density(scene.water_level - scene.fluid[:, -1], fl.rho0, b, fl.gamma,
                                     fl.gravity)
-    rho_wall = initial_wall_density(scene.boundary, scene, h, fl.rho0, b, fl.gamma, fl.gravity)
+    support = support_radius(case.physics.kernel) * h
+    rho_wall = initial_wall_density(scene.boundary, scene, support, fl.rho0, b, fl.gamma, fl.gravity)
     particles = ParticleSet.from_blocks(scene.fluid, scene.boundary, rho_fluid, rho_wall,
                                         fl.rho0 * dx**dim)
 
@@ -95,7 +96,6 @@ def build(case) -> Setup:
     else:
         integrator = INTEGRATORS[case.time.integrator]()
 
-    support = SUPPORT_RADIUS * h
     wall = layers * dx
     lower = scene.tank_lower - wall - support
     upper = scene.tank_upper + wall + support

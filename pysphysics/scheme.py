@@ -22,7 +22,7 @@ import numpy as np
 from numba import literally, njit, prange
 
 from .jit import GUARD, PARALLEL, Specialised, fmax
-from .kernels import KERNELS, SUPPORT_RADIUS, kernel_gradient, kernel_normalisation, kernel_value
+from .kernels import KERNELS, kernel_gradient, kernel_normalisation, kernel_value, support_radius
 from .neighbours import row_range
 
 CHUNK = 64  # particles per work item of the parallel pair loop
@@ -93,11 +93,11 @@ class Scheme:
 
     @property
     def support(self) -> float:
-        return SUPPORT_RADIUS * self.h
+        return support_radius(self.kernel) * self.h
 
     def terms(self) -> list[str]:
         """Human-readable list of the terms compiled into the pair loop."""
-        out = [f"kernel: {self.kernel} (support {SUPPORT_RADIUS:g} h)", "continuity (density rate)",
+        out = [f"kernel: {self.kernel} (support {support_radius(self.kernel):g} h)", "continuity (density rate)",
                "pressure gradient (symmetric P/rho^2)"]
         if self.viscosity == "artificial":
             out.append(f"artificial viscosity (Monaghan; alpha={self.alpha:g}, beta={self.beta:g})")
@@ -158,7 +158,8 @@ class Scheme:
             particles.pos, particles.vel, particles.rho, particles.mass, p_over_rho2, sound,
             particles.n_fluid, cells.cell, cells.ncell, cells.reach, cells.fluid_start,
             cells.boundary_start,
-            self.h, self.kernel_alpha, 0.01 * self.h * self.h, self.alpha, self.beta, self.nu,
+            self.h, self.support, self.kernel_alpha, 0.01 * self.h * self.h, self.alpha,
+            self.beta, self.nu,
             self.delta * self.h * self.c0, self.hydrostatic_coefficients,
             sps, gravity, drho, acc, visc_max,
         )
@@ -166,8 +167,8 @@ class Scheme:
 
 @njit(**PARALLEL)
 def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, p_over_rho2, sound,
-               n_fluid, cell, ncell, reach, fluid_start, boundary_start, h, kernel_alpha, eta2,
-               visc_alpha, visc_beta, nu0, delta_h_c0, hydrostatic_coef, sps, gravity, drho, acc,
+               n_fluid, cell, ncell, reach, fluid_start, boundary_start, h, support, kernel_alpha,
+               eta2, visc_alpha, visc_beta, nu0, delta_h_c0, hydrostatic_coef, sps, gravity, drho, acc,
                visc_max):
     """Fused gather loop: one pass over the neighbours of every particle, no atomics.
 
@@ -179,7 +180,7 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
     diffusion_id = literally(diffusion_id)
     dim = literally(dim)
     n = rho.size
-    support2 = (2.0 * h) ** 2
+    support2 = support * support
     inv_h = 1.0 / h
     nrows = (2 * reach + 1) ** (dim - 1)
     x = pos[0]

@@ -2,14 +2,14 @@
 
 import numpy as np
 
-from pysphysics.kernels import KERNELS, kernel_gradient, kernel_normalisation
+from pysphysics.kernels import KERNELS, kernel_gradient, kernel_normalisation, support_radius
 
 
 def gradient_factor(name, r, h, dim):
     alpha = kernel_normalisation(name, h, dim)
     kid = KERNELS[name]
     f = np.array([kernel_gradient(kid, ri / h, alpha, h) for ri in r.ravel()]).reshape(r.shape)
-    return np.where(r < 2 * h, f, 0.0)
+    return np.where(r < support_radius(name) * h, f, 0.0)
 
 
 def sps_stress(pos, vel, rho, mass, n_fluid, h, kernel, delta, cs=0.12, ci=0.0066):

@@ -5,6 +5,7 @@ import pytest
 
 from pysphysics.eos import tait_b, update_pressure_terms
 from pysphysics.jit import Specialised
+from pysphysics.kernels import support_radius
 from pysphysics.neighbours import CellList
 from pysphysics.particles import ParticleSet
 from pysphysics.scheme import Scheme, count_neighbours
@@ -47,11 +48,12 @@ def test_cell_search_equals_brute_force(dim, cells_per_support):
 
 @pytest.mark.parametrize("dim,kernel,diffusion", [
     (2, "wendland_c2", "none"), (2, "cubic_spline", "molteni_colagrossi"),
-    (2, "wendland_c2", "fourtakas"), (3, "wendland_c2", "fourtakas")])
+    (2, "wendland_c2", "fourtakas"), (3, "wendland_c2", "fourtakas"),
+    (2, "quintic_spline", "fourtakas")])
 def test_pair_loop_equals_naive_rates(dim, kernel, diffusion):
     ps = random_set(dim, 300 if dim == 2 else 500, 120, seed=10 + dim)
     h = 0.06 if dim == 2 else 0.09
-    cells = CellList(np.full(dim, -0.2), np.full(dim, 1.2), 2 * h)
+    cells = CellList(np.full(dim, -0.2), np.full(dim, 1.2), support_radius(kernel) * h)
     cells.sort(ps, fluid=True, boundary=True)
     rho0, gamma, c0 = 1000.0, 7.0, 20.0
     b = tait_b(rho0, c0, gamma)

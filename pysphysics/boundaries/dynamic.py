@@ -11,16 +11,15 @@ import numpy as np
 
 from ..cases.geometry import distance_to_box
 from ..eos import hydrostatic_density
-from ..kernels import SUPPORT_RADIUS
 
 
-def initial_wall_density(boundary, scene, h, rho0, b, gamma, g):
+def initial_wall_density(boundary, scene, support, rho0, b, gamma, g):
     """Hydrostatic density for wall particles next to the initial water, rho0 elsewhere.
 
     Walls in contact with the water continue its hydrostatic pressure, so the start is balanced;
     walls far from it stay at rho0, or a wave arriving later would meet a wall already pushing.
     """
-    near = distance_to_box(boundary, scene.wet_lower, scene.wet_upper) <= SUPPORT_RADIUS * h
+    near = distance_to_box(boundary, scene.wet_lower, scene.wet_upper) <= support
     rho = np.full(len(boundary), rho0)
     depth = scene.water_level - boundary[near, -1]
     rho[near] = hydrostatic_density(depth, rho0, b, gamma, g)

@@ -35,6 +35,8 @@ import sys
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator
 
+from ..kernel_support import SUPPORT_RADIUS
+
 __all__ = [
     "Key",
     "Section",
@@ -414,12 +416,11 @@ def _rule_still_water_resolution(v) -> None:
     _check_resolved(v, paths)
 
 
-def min_wall_layers(h_factor: float) -> int:
-    """Fewest wall layers (of spacing dx) covering the kernel support 2h = 2*h_factor*dx.
-
-    This is also the number used when ``boundaries.layers = 0`` (auto).
+def min_wall_layers(h_factor: float, kernel: str = "wendland_c2") -> int:
+    """Fewest wall layers (of spacing dx) covering the kernel support (2h, or 3h for the quintic
+    spline) = radius * h_factor * dx. This is also the number used when ``boundaries.layers = 0``.
     """
-    return max(1, math.ceil(2.0 * h_factor - 1e-9))
+    return max(1, math.ceil(SUPPORT_RADIUS.get(kernel, 2.0) * h_factor - 1e-9))
 
 
 def _rule_wall_layers(v) -> None:
@@ -428,13 +429,16 @@ def _rule_wall_layers(v) -> None:
     if layers == 0:
         return
     hf, dx = v["resolution.h_factor"], v["resolution.dx"]
-    need = min_wall_layers(hf)
+    kernel = v["physics.kernel"]
+    need = min_wall_layers(hf, kernel)
     if layers < need:
         v.fail(f"walls thinner than the kernel support: {v.ref('boundaries.layers')} with "
                f"{v.ref('resolution.dx')} gives walls {_num(layers * dx)} m thick, less than the kernel "
-               f"support 2h = {_num(2 * hf * dx)} m for {v.ref('resolution.h_factor')}; use at least "
+               f"support {SUPPORT_RADIUS.get(kernel, 2.0):g}h = "
+               f"{_num(SUPPORT_RADIUS.get(kernel, 2.0) * hf * dx)} m of {v.ref('physics.kernel')} "
+               f"with {v.ref('resolution.h_factor')}; use at least "
                f"{need} layers, or 0 to choose automatically", "boundaries.layers",
-               "resolution.dx", "resolution.h_factor")
+               "resolution.dx", "resolution.h_factor", "physics.kernel")
 
 
 # --------------------------------------------------------------------------
@@ -525,7 +529,7 @@ def _round_up(x: float) -> float:
 
 def _check_size(v, tank_paths: list[str], water_paths: list[str], what: str) -> None:
     dx, hf = v["resolution.dx"], v["resolution.h_factor"]
-    layers = v["boundaries.layers"] or min_wall_layers(hf)
+    layers = v["boundaries.layers"] or min_wall_layers(hf, v["physics.kernel"])
     tank = tuple(v[p] for p in tank_paths)
     water = tuple(v[p] for p in water_paths)
     fluid, wall = estimate_particles(dx, layers, tank, water)
@@ -559,7 +563,7 @@ def _check_size(v, tank_paths: list[str], water_paths: list[str], what: str) -> 
     if limit < 1 or not fits(coarsest):
         v.fail(f"{head}; even the coarsest allowed spacing, resolution.dx = {_num(coarsest)} m, "
                f"does not fit: make the tank or the water smaller"
-               + (", or use fewer boundaries.layers" if v["boundaries.layers"] > min_wall_layers(hf) else ""),
+               + (", or use fewer boundaries.layers" if v["boundaries.layers"] > min_wall_layers(hf, v["physics.kernel"]) else ""),
                *keys)
     lo, hi = dx, coarsest  # fits(hi) and not fits(lo): bisect in log space
     for _ in range(200):
@@ -656,9 +660,11 @@ SCHEMA = section(
     ),
     section(
         "physics", "SPH kernel, viscosity and density diffusion.",
-        key("kernel", str, "wendland_c2", doc="smoothing kernel, support radius 2h",
-            choices={"wendland_c2": "Wendland (1995) C2 kernel",
-                     "cubic_spline": "Monaghan & Lattanzio (1985) cubic B-spline"}),
+        key("kernel", str, "wendland_c2", doc="smoothing kernel",
+            choices={"wendland_c2": "Wendland (1995) C2 kernel, support 2h",
+                     "cubic_spline": "Monaghan & Lattanzio (1985) cubic B-spline, support 2h",
+                     "quintic_spline": "Morris et al. (1997) quintic spline, support 3h (wider, "
+                                       "~2.2x the neighbours)"}),
         key("viscosity", str, "artificial", doc="viscosity model",
             choices={"artificial": "Monaghan (1992) artificial viscosity, see [physics.artificial]",
                      "laminar": "laminar viscosity of Lo & Shao (2002) / Morris (1997), see "
@@ -734,7 +740,7 @@ SCHEMA = section(
         "boundaries", "Solid walls.",
         key("model", str, "dynamic", doc="wall model",
             choices={"dynamic": "dynamic boundary particles (Crespo et al. 2007)"}),
-        key("layers", int, 0, doc="wall particle layers; 0 = auto, enough to cover the kernel support 2h",
+        key("layers", int, 0, doc="wall particle layers; 0 = auto, enough to cover the kernel support",
             ge=0),
         rules=[_rule_wall_layers],
     ),
