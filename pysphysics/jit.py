@@ -25,38 +25,31 @@ GUARD = dict(cache=True, nogil=True, error_model="numpy")
 INLINE = dict(cache=True, fastmath=True, error_model="numpy", inline="always")
 
 
-@intrinsic
-def fmax(typingctx, a, b):
-    """``max(a, b)`` lowered to ``llvm.maxnum`` so reductions over it vectorise."""
-    if not (isinstance(a, types.Float) and a == b):
-        return None
-    sig = a(a, b)
+def _float_intrinsic(llvm_name: str, doc: str):
+    """A two-argument float intrinsic (``llvm.<name>.f32/.f64``) callable from jitted code."""
 
-    def codegen(context, builder, signature, args):
-        lty = context.get_value_type(signature.return_type)
-        fnty = ir.FunctionType(lty, [lty, lty])
-        name = "llvm.maxnum.f64" if lty == ir.DoubleType() else "llvm.maxnum.f32"
-        fn = cgutils.get_or_insert_function(builder.module, fnty, name)
-        return builder.call(fn, args)
+    def typer(typingctx, a, b):
+        if not (isinstance(a, types.Float) and a == b):
+            return None
+        sig = a(a, b)
 
-    return sig, codegen
+        def codegen(context, builder, signature, args):
+            lty = context.get_value_type(signature.return_type)
+            fnty = ir.FunctionType(lty, [lty, lty])
+            suffix = "f64" if lty == ir.DoubleType() else "f32"
+            fn = cgutils.get_or_insert_function(builder.module, fnty, f"{llvm_name}.{suffix}")
+            return builder.call(fn, args)
+
+        return sig, codegen
+
+    typer.__name__ = llvm_name.rsplit(".", 1)[-1]
+    typer.__doc__ = doc
+    return intrinsic(typer)
 
 
-@intrinsic
-def fmin(typingctx, a, b):
-    """``min(a, b)`` lowered to ``llvm.minnum`` (vectorisable, see :func:`fmax`)."""
-    if not (isinstance(a, types.Float) and a == b):
-        return None
-    sig = a(a, b)
-
-    def codegen(context, builder, signature, args):
-        lty = context.get_value_type(signature.return_type)
-        fnty = ir.FunctionType(lty, [lty, lty])
-        name = "llvm.minnum.f64" if lty == ir.DoubleType() else "llvm.minnum.f32"
-        fn = cgutils.get_or_insert_function(builder.module, fnty, name)
-        return builder.call(fn, args)
-
-    return sig, codegen
+fmax = _float_intrinsic("llvm.maxnum", "``max(a, b)`` lowered to ``llvm.maxnum`` so reductions over "
+                        "it vectorise (numba's ``max`` is a compare+select the vectoriser refuses).")
+fmin = _float_intrinsic("llvm.minnum", "``min(a, b)`` lowered to ``llvm.minnum`` (vectorisable).")
 
 
 class Specialised:
