@@ -2,8 +2,9 @@
 
 Exit codes: 0 success; 2 bad input (case file, options, run directory, checkpoint); 3 the
 simulation diverged (non-finite state, density out of its band, collapsing time step); 4 particles
-lost (left the domain or crossed a wall); 130 / 143 stopped by SIGINT (Ctrl-C) / SIGTERM after
-writing a final frame and a checkpoint (continue with ``--restart``).
+lost (left the domain or crossed a wall); 5 an output file could not be written (disk full, file
+system error; everything written before stays readable); 130 / 143 stopped by SIGINT (Ctrl-C) /
+SIGTERM after writing a final frame and a checkpoint (continue with ``--restart``).
 No physics here: the CLI reads options, calls :mod:`pysphysics.runner` and reports.
 """
 
@@ -18,6 +19,7 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3
 EXIT_PARTICLES_LOST = 4
+EXIT_OUTPUT_FAILED = 5
 EXIT_SIGINT = 130
 EXIT_SIGTERM = 143
 
@@ -66,7 +68,8 @@ class Progress:
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pysphysics", description="Weakly-compressible SPH for "
                                 "free-surface flows. Exit codes: 0 ok, 2 bad input, 3 diverged, "
-                                "4 particles lost, 130/143 stopped by SIGINT/SIGTERM (restartable).")
+                                "4 particles lost, 5 output not writable, 130/143 stopped by SIGINT/SIGTERM "
+                                "(restartable).")
     sub = p.add_subparsers(dest="command", required=True)
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("case", help="case file (TOML), e.g. cases/dambreak_2d.toml")
@@ -105,8 +108,8 @@ def main(argv=None) -> int:
 
     try:
         case = _load(args)
-        if args.command == "run" and args.end_time is not None and not args.end_time > 0:
-            raise CaseError(f"--end-time {args.end_time}: expected a positive time in seconds")
+        if args.command == "run" and args.end_time is not None and not 0 < args.end_time < math.inf:
+            raise CaseError(f"--end-time {args.end_time}: expected a positive, finite time in seconds")
     except CaseError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -145,6 +148,14 @@ def _run(case, args) -> int:
             progress.close()
         print(f"error: the run stopped, guard '{e.check}' failed: {e}", file=sys.stderr)
         return e.exit_code
+    except OSError as e:
+        if progress:
+            progress.close()
+        where = f" {e.filename}" if e.filename else ""
+        print(f"error: could not write{where}: {e.strerror or e}. The run stopped; the frames and "
+              "the checkpoint written before stay readable (restart with --restart once the "
+              "problem is fixed).", file=sys.stderr)
+        return EXIT_OUTPUT_FAILED
     if progress:
         progress.close()
     print(summary.text())
