@@ -87,7 +87,8 @@ def build(case) -> Setup:
                     smagorinsky=ph.laminar_sps.smagorinsky if ph.viscosity == "laminar_sps" else 0.12,
                     blin=ph.laminar_sps.blin if ph.viscosity == "laminar_sps" else 0.0066,
                     density_filter=ph.density_filter,
-                    filter_every=ph.shepard.every if ph.density_filter == "shepard" else 30,
+                    filter_every=(getattr(ph, ph.density_filter).every
+                                  if ph.density_filter != "none" else 30),
                     diffusion=ph.density_diffusion,
                     delta=diffusion_table.delta if diffusion_table else 0.0,
                     c0=c0, rho0=fl.rho0, g=fl.gravity, gamma=fl.gamma)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import literally, njit, prange
 
-from .jit import GUARD, PARALLEL, Specialised, fmax
+from .jit import GUARD, PARALLEL, SERIAL, Specialised, fmax
 from .kernels import KERNELS, kernel_gradient, kernel_normalisation, kernel_value, support_radius
 from .neighbours import row_range
 
@@ -122,7 +122,8 @@ class Scheme:
         out = np.empty(particles.n_fluid)
         filt = self.__dict__.get("_filter")
         if filt is None:
-            filt = Specialised(shepard_density, self.kernel_id, self.dim)
+            fn = shepard_density if self.density_filter == "shepard" else mls_density
+            filt = Specialised(fn, self.kernel_id, self.dim)
             object.__setattr__(self, "_filter", filt)
         filt(particles.pos, particles.rho, particles.mass, particles.n_fluid, cells.cell,
              cells.ncell, cells.reach, cells.fluid_start, cells.boundary_start, self.h,
@@ -281,7 +282,7 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
                 acc[dim - 1, i] = az + gravity[dim - 1]
 
 
-DENSITY_FILTERS = ("none", "shepard")
+DENSITY_FILTERS = ("none", "shepard", "mls")
 _NO_SPS = np.zeros((6, 1))  # placeholder argument when the SPS term is not in the loop
 
 
@@ -363,6 +364,102 @@ def shepard_density(kernel_id, dim, pos, rho, mass, n_fluid, cell, ncell, reach,
                     num += w
                     den += w / rho[j]
         out[i] = num / den
+
+
+@njit(**SERIAL)
+def _solve_small(a, b):
+    """Solve a x = b in place for n <= 4 by Gaussian elimination with partial pivoting; returns
+    False when a is singular (relative pivot below 1e-10)."""
+    n = b.size
+    scale = 0.0
+    for r in range(n):
+        for c in range(n):
+            scale = max(scale, abs(a[r, c]))
+    if scale == 0.0:
+        return False
+    for k in range(n):
+        piv = k
+        for r in range(k + 1, n):
+            if abs(a[r, k]) > abs(a[piv, k]):
+                piv = r
+        if abs(a[piv, k]) < 1e-10 * scale:
+            return False
+        if piv != k:
+            for c in range(n):
+                a[k, c], a[piv, c] = a[piv, c], a[k, c]
+            b[k], b[piv] = b[piv], b[k]
+        for r in range(k + 1, n):
+            fac = a[r, k] / a[k, k]
+            for c in range(k, n):
+                a[r, c] -= fac * a[k, c]
+            b[r] -= fac * b[k]
+    for k in range(n - 1, -1, -1):
+        acc = b[k]
+        for c in range(k + 1, n):
+            acc -= a[k, c] * b[c]
+        b[k] = acc / a[k, k]
+    return True
+
+
+@njit(**PARALLEL)
+def mls_density(kernel_id, dim, pos, rho, mass, n_fluid, cell, ncell, reach, fluid_start,
+                boundary_start, h, kernel_alpha, out):
+    """First-order moving-least-squares density filter (Colagrossi & Landrini 2003, J. Comput.
+    Phys. 191, 448; Dilts 1999; as in SPHysics):
+
+        rho_i = sum_j m_j W^MLS_ij,  W^MLS_ij = (beta_0 + beta . (x_i - x_j)) W_ij,
+        beta = A^-1 e_0,  A = sum_j W_ij (m_j/rho_j) [1, x_ij][1, x_ij]^T,
+
+    which reproduces a linear density field exactly (Shepard only a constant one). A particle with a
+    singular A (too few neighbours, e.g. a lone droplet) falls back to Shepard.
+    """
+    kernel_id = literally(kernel_id)
+    dim = literally(dim)
+    inv_h = 1.0 / h
+    nrows = (2 * reach + 1) ** (dim - 1)
+    m = dim + 1
+    for i in prange(n_fluid):
+        a = np.zeros((m, m))
+        beta = np.zeros(m)
+        vec = np.zeros(m)
+        num = 0.0
+        den = 0.0
+        for blk in range(2):
+            start = fluid_start if blk == 0 else boundary_start
+            for row in range(nrows):
+                j0, j1 = row_range(cell[i], row, ncell, dim, start, reach)
+                for j in range(np.uint64(j0), np.uint64(j1)):
+                    r2 = 0.0
+                    vec[0] = 1.0
+                    for d in range(dim):
+                        dd = pos[d, i] - pos[d, j]
+                        vec[d + 1] = dd
+                        r2 += dd * dd
+                    w = kernel_value(kernel_id, np.sqrt(r2) * inv_h, kernel_alpha)
+                    vw = w * mass[j] / rho[j]
+                    num += w * mass[j]
+                    den += vw
+                    for r in range(m):
+                        for c in range(m):
+                            a[r, c] += vw * vec[r] * vec[c]
+        beta[0] = 1.0
+        if not _solve_small(a, beta):
+            out[i] = num / den
+            continue
+        acc = 0.0
+        for blk in range(2):
+            start = fluid_start if blk == 0 else boundary_start
+            for row in range(nrows):
+                j0, j1 = row_range(cell[i], row, ncell, dim, start, reach)
+                for j in range(np.uint64(j0), np.uint64(j1)):
+                    r2 = 0.0
+                    lin = beta[0]
+                    for d in range(dim):
+                        dd = pos[d, i] - pos[d, j]
+                        lin += beta[d + 1] * dd
+                        r2 += dd * dd
+                    acc += mass[j] * lin * kernel_value(kernel_id, np.sqrt(r2) * inv_h, kernel_alpha)
+        out[i] = acc
 
 
 @njit(**GUARD)

@@ -697,11 +697,17 @@ SCHEMA = section(
         key("density_filter", str, "none", doc="density re-initialisation every few steps "
             "(SPHysics), an alternative or complement to density diffusion",
             choices={"none": "no filter",
-                     "shepard": "Shepard (zeroth-order) filter, see [physics.shepard]"}),
+                     "shepard": "Shepard (zeroth-order) filter, see [physics.shepard]",
+                     "mls": "moving-least-squares (first-order) filter, see [physics.mls]"}),
         section(
             "shepard", "Parameters of density_filter = \"shepard\".",
             key("every", int, 30, doc="steps between filter passes", ge=1),
             when=("physics.density_filter", "shepard"),
+        ),
+        section(
+            "mls", "Parameters of density_filter = \"mls\" (Colagrossi & Landrini 2003).",
+            key("every", int, 30, doc="steps between filter passes", ge=1),
+            when=("physics.density_filter", "mls"),
         ),
         key("density_diffusion", str, "fourtakas", doc="density diffusion term in the continuity "
             "equation (smooths the pressure noise of weakly-compressible SPH)",
