@@ -13,6 +13,14 @@ from pysphysics.scheme import Scheme, count_neighbours
 import naive
 
 
+def pressure_state(ps, rho0=1000.0, c0=20.0, gamma=7.0):
+    """(p, p/rho^2, c) of every particle from the Tait law."""
+    n = ps.n
+    p, pr2, c = np.zeros(n), np.zeros(n), np.zeros(n)
+    update_pressure_terms(ps.rho, rho0, tait_b(rho0, c0, gamma), gamma, c0, p, pr2, c)
+    return p, pr2, c
+
+
 def random_set(dim, nf, nb, seed, box=1.0):
     rng = np.random.default_rng(seed)
     fluid = rng.uniform(0, box, size=(nf, dim))
@@ -55,11 +63,9 @@ def test_pair_loop_equals_naive_rates(dim, kernel, diffusion):
     h = 0.06 if dim == 2 else 0.09
     cells = CellList(np.full(dim, -0.2), np.full(dim, 1.2), support_radius(kernel) * h)
     cells.sort(ps, fluid=True, boundary=True)
-    rho0, gamma, c0 = 1000.0, 7.0, 20.0
-    b = tait_b(rho0, c0, gamma)
+    rho0, c0 = 1000.0, 20.0
     n = ps.n
-    p, pr2, c = np.zeros(n), np.zeros(n), np.zeros(n)
-    update_pressure_terms(ps.rho, rho0, b, gamma, c0, p, pr2, c)
+    p, pr2, c = pressure_state(ps, rho0, c0)
     scheme = Scheme(dim=dim, kernel=kernel, viscosity="artificial", h=h, alpha=0.1, beta=0.2,
                     diffusion=diffusion, delta=0.1, c0=c0, rho0=rho0)
     g = np.zeros(dim)
@@ -83,8 +89,7 @@ def test_laminar_viscosity_equals_naive(dim):
     cells = CellList(np.full(dim, -0.2), np.full(dim, 1.2), 2 * h)
     cells.sort(ps, fluid=True, boundary=True)
     n = ps.n
-    p, pr2, c = np.zeros(n), np.zeros(n), np.zeros(n)
-    update_pressure_terms(ps.rho, 1000.0, tait_b(1000.0, 20.0, 7.0), 7.0, 20.0, p, pr2, c)
+    p, pr2, c = pressure_state(ps)
     nu = 0.05  # large, so the term dominates and is tested
     s = Scheme(dim=dim, kernel="wendland_c2", viscosity="laminar", h=h, nu=nu)
     drho, acc, vmax = np.zeros(n), np.zeros((dim, n)), np.zeros(n)
@@ -124,8 +129,7 @@ def test_no_viscosity_scheme_drops_the_term():
     cells = CellList(np.full(2, -0.2), np.full(2, 1.2), 2 * h)
     cells.sort(ps, fluid=True, boundary=True)
     n = ps.n
-    p, pr2, c = np.zeros(n), np.zeros(n), np.zeros(n)
-    update_pressure_terms(ps.rho, 1000.0, tait_b(1000.0, 20.0, 7.0), 7.0, 20.0, p, pr2, c)
+    p, pr2, c = pressure_state(ps)
     out = {}
     for visc in ("none", "artificial"):
         s = Scheme(dim=2, kernel="wendland_c2", viscosity=visc, h=h, alpha=0.5)
