@@ -1,7 +1,10 @@
 """Speed of the default 2D dam break: particle-steps per second with 1 and 2 threads, and the
 compile time of a first run (empty numba cache) against a cached run.
 
-    python benchmarks/bench_dambreak.py [--steps 400] [--set KEY=VALUE ...]
+    python benchmarks/bench_dambreak.py [--steps 400] [--set KEY=VALUE ...] [--compare KEY=VALUE ...]
+
+``--compare`` runs each variant (the case with that override) in the same process after the
+baseline and prints its rate as a ratio to the baseline's, thread count by thread count.
 
 Rates exclude compilation: the case is first advanced past the initial collapse (t = 0.2 s) so the
 flow is developed, then timed over ``--steps`` steps for each thread count, in one process.
@@ -72,6 +75,8 @@ def main():
     p.add_argument("--steps", type=int, default=400)
     p.add_argument("--set", dest="overrides", action="append", default=[])
     p.add_argument("--no-startup", action="store_true", help="skip the compile-time measurement")
+    p.add_argument("--compare", action="append", default=[], metavar="KEY=VALUE",
+                   help="a variant to time against the baseline in this process (repeatable)")
     args = p.parse_args()
     import numba
 
@@ -85,6 +90,11 @@ def main():
     base = rows[0][1]
     for threads, rate, _ in rows:
         print(f"{threads:>8} {rate:>18.3e} {rate / base:>18.2f}")
+    for variant in args.compare:
+        _, _, vrows = rates(args.steps, args.overrides + [variant], threads_list)
+        for (threads, rate, _), (_, base_rate, _) in zip(vrows, rows):
+            print(f"{variant:>30} {threads} thread(s): {rate:.3e} particle-steps/s, "
+                  f"{rate / base_rate:.2f}x the baseline")
     if not args.no_startup:
         (b1, c1), (b2, c2) = startup_times()
         print(f"first run (empty cache): build {b1:.1f} s + first step (compile) {c1:.1f} s")

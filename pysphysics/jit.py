@@ -11,9 +11,10 @@ from __future__ import annotations
 import os
 
 import numba
+import numpy as np
 from llvmlite import ir
 from numba.core import cgutils, types
-from numba.extending import intrinsic
+from numba.extending import intrinsic, overload
 
 #: Flags for serial kernels (sorting, integration, reductions).
 SERIAL = dict(cache=True, nogil=True, fastmath=True, error_model="numpy")
@@ -50,6 +51,25 @@ def _float_intrinsic(llvm_name: str, doc: str):
 fmax = _float_intrinsic("llvm.maxnum", "``max(a, b)`` lowered to ``llvm.maxnum`` so reductions over "
                         "it vectorise (numba's ``max`` is a compare+select the vectoriser refuses).")
 fmin = _float_intrinsic("llvm.minnum", "``min(a, b)`` lowered to ``llvm.minnum`` (vectorisable).")
+
+
+def real(like, value):
+    """``value`` in the floating-point type of ``like``.
+
+    In compiled code a float literal is float64 and would promote float32 arithmetic to float64;
+    writing constants as ``real(x, 0.5)`` keeps a float32 pair loop in float32 (the cast of a
+    literal is folded at compile time). From Python it is a plain float.
+    """
+    return float(value)
+
+
+@overload(real, inline="always")
+def _real_overload(like, value):
+    if like == types.float32:
+        return lambda like, value: np.float32(value)
+    if isinstance(like, types.Float):
+        return lambda like, value: np.float64(value)
+    return None
 
 
 class Specialised:

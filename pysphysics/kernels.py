@@ -19,7 +19,7 @@ import math
 
 from numba import njit
 
-from .jit import INLINE, fmax
+from .jit import INLINE, fmax, real
 
 from .kernel_support import SUPPORT_RADIUS
 
@@ -53,55 +53,57 @@ def kernel_normalisation(kernel: str, h: float, dim: int) -> float:
 @njit(**INLINE)
 def wendland_c2(q, alpha):
     """Wendland C2: W = alpha (1 - q/2)^4 (2q + 1) for q < 2, else 0."""
-    t = fmax(1.0 - 0.5 * q, 0.0)
-    return alpha * t * t * t * t * (2.0 * q + 1.0)
+    t = fmax(real(q, 1.0) - real(q, 0.5) * q, real(q, 0.0))
+    return alpha * t * t * t * t * (real(q, 2.0) * q + real(q, 1.0))
 
 
 @njit(**INLINE)
 def wendland_c2_gradient(q, alpha, h):
     """Gradient factor F of Wendland C2: dW/dr = -5 alpha q (1 - q/2)^3 / h, so F = -5 alpha (1-q/2)^3 / h^2."""
-    t = fmax(1.0 - 0.5 * q, 0.0)  # clamped, not branched: the pair loop stays vectorised
-    return -5.0 * alpha * t * t * t / (h * h)
+    # clamped, not branched: the pair loop stays vectorised
+    t = fmax(real(q, 1.0) - real(q, 0.5) * q, real(q, 0.0))
+    return -real(q, 5.0) * alpha * t * t * t / (h * h)
 
 
 @njit(**INLINE)
 def cubic_spline(q, alpha):
     """Cubic B-spline: alpha (1 - 3q^2/2 + 3q^3/4) for q < 1, alpha (2 - q)^3 / 4 for 1 <= q < 2."""
-    if q < 1.0:
-        return alpha * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
-    t = fmax(2.0 - q, 0.0)
-    return alpha * 0.25 * t * t * t
+    if q < real(q, 1.0):
+        return alpha * (real(q, 1.0) - real(q, 1.5) * q * q + real(q, 0.75) * q * q * q)
+    t = fmax(real(q, 2.0) - q, real(q, 0.0))
+    return alpha * real(q, 0.25) * t * t * t
 
 
 @njit(**INLINE)
 def cubic_spline_gradient(q, alpha, h):
     """Gradient factor F = (dW/dq) / (h^2 q): alpha(-3 + 9q/4)/h^2 for q < 1, -3 alpha (2-q)^2/(4 q h^2) after."""
-    if q < 1.0:
-        return alpha * (-3.0 + 2.25 * q) / (h * h)
-    t = fmax(2.0 - q, 0.0)
-    return -0.75 * alpha * t * t / (q * h * h)
+    if q < real(q, 1.0):
+        return alpha * (-real(q, 3.0) + real(q, 2.25) * q) / (h * h)
+    t = fmax(real(q, 2.0) - q, real(q, 0.0))
+    return -real(q, 0.75) * alpha * t * t / (q * h * h)
 
 
 @njit(**INLINE)
 def quintic_spline(q, alpha):
     """Quintic spline: alpha [(3-q)^5 - 6 (2-q)^5 + 15 (1-q)^5], each bracket taken as 0 when
     negative (support 3h)."""
-    a = fmax(3.0 - q, 0.0)
-    b = fmax(2.0 - q, 0.0)
-    c = fmax(1.0 - q, 0.0)
-    return alpha * (a**5 - 6.0 * b**5 + 15.0 * c**5)
+    a = fmax(real(q, 3.0) - q, real(q, 0.0))
+    b = fmax(real(q, 2.0) - q, real(q, 0.0))
+    c = fmax(real(q, 1.0) - q, real(q, 0.0))
+    a2, b2, c2 = a * a, b * b, c * c
+    return alpha * (a2 * a2 * a - real(q, 6.0) * b2 * b2 * b + real(q, 15.0) * c2 * c2 * c)
 
 
 @njit(**INLINE)
 def quintic_spline_gradient(q, alpha, h):
     """Gradient factor F = (dW/dq)/(h^2 q), dW/dq = -5 alpha [(3-q)^4 - 6 (2-q)^4 + 15 (1-q)^4];
     dW/dq vanishes exactly at q = 0 (-405 + 480 - 75), so q is floored to keep F finite there."""
-    a = fmax(3.0 - q, 0.0)
-    b = fmax(2.0 - q, 0.0)
-    c = fmax(1.0 - q, 0.0)
+    a = fmax(real(q, 3.0) - q, real(q, 0.0))
+    b = fmax(real(q, 2.0) - q, real(q, 0.0))
+    c = fmax(real(q, 1.0) - q, real(q, 0.0))
     a2, b2, c2 = a * a, b * b, c * c
-    dwdq = -5.0 * alpha * (a2 * a2 - 6.0 * b2 * b2 + 15.0 * c2 * c2)
-    return dwdq / (fmax(q, 1e-12) * h * h)
+    dwdq = -real(q, 5.0) * alpha * (a2 * a2 - real(q, 6.0) * b2 * b2 + real(q, 15.0) * c2 * c2)
+    return dwdq / (fmax(q, real(q, 1e-12)) * h * h)
 
 
 @njit(**INLINE)

@@ -57,14 +57,17 @@ def _generator_arguments(case, dim, dx, layers):
     return name, dict(dim=dim, dx=dx, layers=layers, **args)
 
 
-def build(case) -> Setup:
-    """Generate the particles and compose the scheme the case asks for."""
+def build(case, offset=None) -> Setup:
+    """Generate the particles and compose the scheme the case asks for (the whole scene translated
+    by ``offset`` metres when given)."""
     dim = case.case.dimensions
     dx = case.resolution.dx
     h = case.resolution.h_factor * dx
     layers = case.boundaries.layers or min_wall_layers(case.resolution.h_factor, case.physics.kernel)
     gen_name, gen_args = _generator_arguments(case, dim, dx, layers)
     scene = GENERATORS[gen_name](**gen_args)
+    if offset is not None:
+        scene = scene.shifted(offset)
 
     fl = case.fluid
     c0 = speed_of_sound(fl.c0_coefficient, fl.gravity, scene.water_height)
@@ -86,6 +89,7 @@ def build(case) -> Setup:
                     sps_delta=dx,
                     smagorinsky=ph.laminar_sps.smagorinsky if ph.viscosity == "laminar_sps" else 0.12,
                     blin=ph.laminar_sps.blin if ph.viscosity == "laminar_sps" else 0.0066,
+                    precision=ph.precision,
                     density_filter=ph.density_filter,
                     filter_every=(getattr(ph, ph.density_filter).every
                                   if ph.density_filter != "none" else 30),

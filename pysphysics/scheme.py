@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import literally, njit, prange
 
-from .jit import GUARD, PARALLEL, SERIAL, Specialised, fmax
+from .jit import GUARD, PARALLEL, SERIAL, Specialised, fmax, real
 from .kernels import KERNELS, kernel_gradient, kernel_normalisation, kernel_value, support_radius
 from .neighbours import row_range
 
@@ -52,7 +52,8 @@ class Scheme:
     rho0: float = 1000.0
     g: float = 9.81  # gravity magnitude (m/s^2), for the hydrostatic part of Fourtakas diffusion
     gamma: float = 7.0  # Tait exponent, likewise
-    density_filter: str = "none"  # "none" or "shepard"
+    precision: str = "float64"  # of the pair loop: "float64" or "float32" (state stays float64)
+    density_filter: str = "none"  # "none", "shepard" or "mls"
     filter_every: int = 30  # steps between density filter passes
 
     def __post_init__(self):
@@ -62,6 +63,8 @@ class Scheme:
             raise ValueError(f"unknown viscosity {self.viscosity!r}")
         if self.diffusion not in DENSITY_DIFFUSIONS:
             raise ValueError(f"unknown density diffusion {self.diffusion!r}")
+        if self.precision not in PRECISIONS:
+            raise ValueError(f"unknown precision {self.precision!r}")
         if self.density_filter not in DENSITY_FILTERS:
             raise ValueError(f"unknown density filter {self.density_filter!r}")
         if self.diffusion != "none" and not self.c0 > 0:
@@ -110,6 +113,8 @@ class Scheme:
         if self.diffusion != "none":
             out.append(f"density diffusion ({self.diffusion}; delta={self.delta:g}, fluid-fluid pairs)")
         out.append("gravity")
+        if self.precision == "float32":
+            out.append("pair loop in float32 (positions differenced in float64)")
         if self.density_filter != "none":
             out.append(f"then every {self.filter_every} steps: {self.density_filter} density filter "
                        "(separate pass)")
@@ -155,15 +160,41 @@ class Scheme:
                                self.dim)
             object.__setattr__(self, "_loop", loop)
         sps = self.sps_stress(particles, cells) if self.viscosity == "laminar_sps" else _NO_SPS
-        loop(
-            particles.pos, particles.vel, particles.rho, particles.mass, p_over_rho2, sound,
-            particles.n_fluid, cells.cell, cells.ncell, cells.reach, cells.fluid_start,
-            cells.boundary_start,
-            self.h, self.support, self.kernel_alpha, 0.01 * self.h * self.h, self.alpha,
-            self.beta, self.nu,
-            self.delta * self.h * self.c0, self.hydrostatic_coefficients,
-            sps, gravity, drho, acc, visc_max,
-        )
+        real = PRECISIONS[self.precision]
+        scalars = tuple(real(v) for v in (
+            self.h, self.support, self.kernel_alpha, 0.01 * self.h * self.h, self.alpha, self.beta,
+            self.nu, self.delta * self.h * self.c0))
+        hydro = tuple(real(v) for v in self.hydrostatic_coefficients)
+        if real is np.float64:
+            loop(particles.pos, particles.vel, particles.rho, particles.mass, p_over_rho2, sound,
+                 particles.n_fluid, cells.cell, cells.ncell, cells.reach, cells.fluid_start,
+                 cells.boundary_start, *scalars, hydro, sps, gravity, drho, acc, visc_max)
+            return
+        # float32 pair loop: float32 copies in, float64 rates out; positions stay float64 (the
+        # loop takes their differences before rounding).
+        b = self._buffers(particles.n, particles.dim)
+        for name, src in (("vel", particles.vel), ("rho", particles.rho), ("mass", particles.mass),
+                          ("pr2", p_over_rho2), ("sound", sound)):
+            np.copyto(b[name], src, casting="same_kind")
+        if sps is not _NO_SPS:
+            b["sps"] = sps.astype(np.float32)
+        loop(particles.pos, b["vel"], b["rho"], b["mass"], b["pr2"], b["sound"],
+             particles.n_fluid, cells.cell, cells.ncell, cells.reach, cells.fluid_start,
+             cells.boundary_start, *scalars, hydro, b["sps"], gravity.astype(np.float32),
+             b["drho"], b["acc"], b["vmax"])
+        np.copyto(drho, b["drho"])
+        np.copyto(acc, b["acc"])
+        np.copyto(visc_max, b["vmax"])
+
+    def _buffers(self, n, dim):
+        b = self.__dict__.get("_f32")
+        if b is None or b["rho"].size != n:
+            f = np.float32
+            b = {"vel": np.zeros((dim, n), f), "rho": np.zeros(n, f), "mass": np.zeros(n, f),
+                 "pr2": np.zeros(n, f), "sound": np.zeros(n, f), "sps": _NO_SPS.astype(f),
+                 "drho": np.zeros(n, f), "acc": np.zeros((dim, n), f), "vmax": np.zeros(n, f)}
+            object.__setattr__(self, "_f32", b)
+        return b
 
 
 @njit(**PARALLEL)
@@ -182,7 +213,7 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
     dim = literally(dim)
     n = rho.size
     support2 = support * support
-    inv_h = 1.0 / h
+    inv_h = real(h, 1.0) / h
     nrows = (2 * reach + 1) ** (dim - 1)
     x = pos[0]
     y = pos[1]
@@ -208,24 +239,27 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
             pri = p_over_rho2[i]
             ci = sound[i]
             c = cell[i]
-            ar = 0.0
-            ax = 0.0
-            ay = 0.0
-            az = 0.0
-            vmax = 0.0
+            zero = real(h, 0.0)  # accumulators in the loop's precision
+            ar = zero
+            ax = zero
+            ay = zero
+            az = zero
+            vmax = zero
             nblocks = 2 if i < n_fluid else 1
             for blk in range(nblocks):
                 start = fluid_start if blk == 0 else boundary_start
                 # Density diffusion acts between fluid particles only (not on or from walls).
-                dd = delta_h_c0 if (blk == 0 and i < n_fluid) else 0.0
+                dd = delta_h_c0 if (blk == 0 and i < n_fluid) else zero
                 for row in range(nrows):
                     j0, j1 = row_range(c, row, ncell, dim, start, reach)
                     for j in range(np.uint64(j0), np.uint64(j1)):
-                        dx = xi - x[j]
-                        dz = zi - z[j]
+                        # Differences of the float64 positions, then the loop's precision: exact
+                        # far from the origin even in float32.
+                        dx = real(h, xi - x[j])
+                        dz = real(h, zi - z[j])
                         r2 = dx * dx + dz * dz
                         if dim == 3:
-                            dy = yi - y[j]
+                            dy = real(h, yi - y[j])
                             r2 += dy * dy
                         # Branch-free: the clamped kernel gradient is zero outside the support and
                         # zeroes every term (25 % faster than a masked body in float64).
@@ -246,7 +280,7 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
                         if viscosity_id == ARTIFICIAL_VISCOSITY:
                             coef += artificial_viscosity(vdotr, r2, h, eta2, ci, sound[j], rhoi,
                                                          rho[j], visc_alpha, visc_beta)
-                        vmax = fmax(vmax, abs(vdotr) / (r2 + eta2) if r2 < support2 else 0.0)
+                        vmax = fmax(vmax, abs(vdotr) / (r2 + eta2) if r2 < support2 else zero)
                         s = -mj * coef * f
                         ax += s * dx
                         az += s * dz
@@ -283,6 +317,7 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
 
 
 DENSITY_FILTERS = ("none", "shepard", "mls")
+PRECISIONS = {"float64": np.float64, "float32": np.float32}
 _NO_SPS = np.zeros((6, 1))  # placeholder argument when the SPS term is not in the loop
 
 

@@ -10,7 +10,7 @@ from numba import njit
 
 import numpy as np
 
-from .jit import INLINE, fmin
+from .jit import INLINE, fmin, real
 
 NO_VISCOSITY = 0
 ARTIFICIAL_VISCOSITY = 1
@@ -42,8 +42,9 @@ def artificial_viscosity(vdotr, r2, h, eta2, c_i, c_j, rho_i, rho_j, alpha, beta
     approaching pairs (v_ij.r_ij < 0), else 0; c_ij, rho_ij are pair means and eta^2 = 0.01 h^2.
     Written branch-free (mu clamped to <= 0) so the pair loop vectorises.
     """
-    mu = fmin(h * vdotr / (r2 + eta2), 0.0)
-    return (-alpha * 0.5 * (c_i + c_j) * mu + beta * mu * mu) * 2.0 / (rho_i + rho_j)
+    mu = fmin(h * vdotr / (r2 + eta2), real(vdotr, 0.0))
+    return ((-alpha * real(vdotr, 0.5) * (c_i + c_j) * mu + beta * mu * mu) * real(vdotr, 2.0)
+            / (rho_i + rho_j))
 
 
 @njit(**INLINE)
@@ -56,7 +57,7 @@ def laminar_viscosity(m_j, f, r2, eta2, rho_i, rho_j, nu0):
 
     (grad_i W = F r_ij, F <= 0: the term opposes the relative velocity).
     """
-    return 4.0 * nu0 * m_j * f * r2 / ((rho_i + rho_j) * (r2 + eta2))
+    return real(f, 4.0) * nu0 * m_j * f * r2 / ((rho_i + rho_j) * (r2 + eta2))
 
 
 @njit(**INLINE)
@@ -116,5 +117,5 @@ def density_diffusion(rho_i, rho_j, m_j, f, r2, eta2, dz, delta_h_c0, hydrostati
     drho = rho_j - rho_i
     if fourtakas:
         x = hydrostatic_coef[0] * dz
-        drho -= hydrostatic_coef[2] * x * (1.0 + hydrostatic_coef[1] * x)
-    return -2.0 * delta_h_c0 * drho * f * r2 / (r2 + eta2) * m_j / rho_j
+        drho -= hydrostatic_coef[2] * x * (real(f, 1.0) + hydrostatic_coef[1] * x)
+    return -real(f, 2.0) * delta_h_c0 * drho * f * r2 / (r2 + eta2) * m_j / rho_j

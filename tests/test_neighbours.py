@@ -190,3 +190,27 @@ def test_mls_filter_reproduces_a_linear_density_field(dim):
     inner = np.all((ps.pos > 2 * h) & (ps.pos < 1 - 2 * h), axis=0)
     np.testing.assert_allclose(out["mls"], exact, rtol=1e-12)
     assert np.abs(out["shepard"] - exact)[inner].max() > 1e-3
+
+
+@pytest.mark.parametrize("offset", [0.0, 1.0e4])
+def test_float32_pair_loop_matches_float64_even_far_from_the_origin(offset):
+    """The float32 loop agrees with float64 to float32 round-off, also 10 km from the origin
+    (positions are differenced in float64 before rounding)."""
+    dim, h = 2, 0.06
+    ps = random_set(dim, 300, 100, seed=50)
+    ps.pos[0] += offset
+    cells = CellList(np.array([offset - 0.2, -0.2]), np.array([offset + 1.2, 1.2]), 2 * h)
+    cells.sort(ps, fluid=True, boundary=True)
+    n = ps.n
+    p, pr2, c = pressure_state(ps)
+    g = np.array([0.0, -9.81])
+    out = {}
+    for precision in ("float64", "float32"):
+        s = Scheme(dim=dim, kernel="wendland_c2", viscosity="artificial", h=h, alpha=0.1,
+                   diffusion="fourtakas", delta=0.1, c0=20.0, precision=precision)
+        drho, acc, vmax = np.zeros(n), np.zeros((dim, n)), np.zeros(n)
+        s.rates(ps, cells, pr2, c, drho, acc, vmax, g)
+        out[precision] = (drho, acc)
+    for k in range(2):
+        a64, a32 = out["float64"][k], out["float32"][k]
+        assert np.abs(a32 - a64).max() < 2e-5 * np.abs(a64).max()

@@ -86,3 +86,26 @@ def test_long_still_water_run_stays_still(repo):
     assert ke[10:].max() <= ke[:10].max()  # no growth over the second half
     assert abs(surface() - s0) < 0.5 * dx
     assert fluid_outside_tank(setup) == 0
+
+
+def test_float32_still_water_far_from_the_origin(repo):
+    """A still tank 10 km from the origin in float32 behaves as at the origin in float64."""
+    case = load_case(repo / "cases" / "still_water_2d.toml",
+                     ["resolution.dx=0.025", "physics.precision=float32"])
+    results = {}
+    for name, c, offset in (("far32", case, [1.0e4, 0.0]),
+                            ("origin64", case.with_overrides(["physics.precision=float64"]), None)):
+        setup = build(c, offset=offset)
+        setup.simulation.run(0.4)
+        p, sim = setup.particles, setup.simulation
+        sim.update_pressure()
+        nf = p.n_fluid
+        order = np.argsort(p.pid[:nf])
+        results[name] = (p.pos[:, :nf][:, order] - (np.array(offset)[:, None] if offset else 0.0),
+                         sim.pressure[:nf][order], fluid_outside_tank(setup))
+    (x32, p32, out32), (x64, p64, out64) = results["far32"], results["origin64"]
+    assert out32 == 0 and out64 == 0
+    dx = case.resolution.dx
+    assert np.abs(x32 - x64).max() < 0.05 * dx  # the particles end where they do in float64
+    rho0gH = case.fluid.rho0 * case.fluid.gravity * 0.5
+    assert np.abs(p32 - p64).mean() < 0.01 * rho0gH

@@ -24,3 +24,12 @@ class Scene:
     @property
     def dim(self) -> int:
         return self.fluid.shape[1]
+
+    def shifted(self, offset) -> "Scene":
+        """The same scene translated by ``offset`` (m), e.g. to place a tank far from the origin."""
+        off = np.asarray(offset, dtype=float)
+        return Scene(fluid=self.fluid + off, boundary=self.boundary + off,
+                     water_level=self.water_level + off[-1], water_height=self.water_height,
+                     tank_lower=self.tank_lower + off, tank_upper=self.tank_upper + off,
+                     wet_lower=self.wet_lower + off, wet_upper=self.wet_upper + off,
+                     info=dict(self.info))

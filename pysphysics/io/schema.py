@@ -694,6 +694,11 @@ SCHEMA = section(
             key("beta", float, 0.0, doc="quadratic artificial viscosity coefficient", ge=0.0),
             when=("physics.viscosity", "artificial"),
         ),
+        key("precision", str, "float64", doc="floating-point precision of the pair loop (the "
+            "state and the time integration stay float64)",
+            choices={"float64": "double precision",
+                     "float32": "single precision: faster; positions are differenced in float64 "
+                                "first, so a tank far from the origin keeps its accuracy"}),
         key("density_filter", str, "none", doc="density re-initialisation every few steps "
             "(SPHysics), an alternative or complement to density diffusion",
             choices={"none": "no filter",
