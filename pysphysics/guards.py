@@ -21,8 +21,9 @@ REMEDIES = {
     "non-finite": "the time step is too large for the flow (lower time.cfl), the speed of sound is "
                   "too low for the velocities reached (raise fluid.c0_coefficient), or the walls have "
                   "too few layers (boundaries.layers)",
-    "density": "the flow is more violent than the weakly-compressible assumption allows at this c0 "
-               "(raise fluid.c0_coefficient), or particles are being squeezed into a wall (more wall "
+    "density": "the time step is too large (lower time.cfl; 0.1-0.3 is usual), the flow is more "
+               "violent than the weakly-compressible assumption allows at this c0 (raise "
+               "fluid.c0_coefficient), or particles are being squeezed into a wall (more wall "
                "layers, smaller dx); widen guards.density_min/max only if you know why",
     "dt collapse": "accelerations are blowing up: lower time.cfl, raise artificial viscosity, or "
                    "refine dx",

@@ -213,7 +213,7 @@ def test_dimensions_must_be_2_or_3(tmp_path):
     ("[fluid]\ngravity = 0\n", "fluid.gravity", "0.0", "> 0 m/s^2"),
     ("[resolution]\nh_factor = 3.5\n", "resolution.h_factor", "3.5", "1 to 3"),
     ("[fluid]\nc0_coefficient = 0.5\n", "fluid.c0_coefficient", "0.5", "1 to 100"),
-    ("[time]\ncfl = 1.5\n", "time.cfl", "1.5", "<= 1"),
+    ("[time]\ncfl = 15.0\n", "time.cfl", "15", "<= 10"),
     ("[physics.artificial]\nalpha = -0.1\n", "physics.artificial.alpha", "-0.1", ">= 0"),
     ("[time]\nintegrator = 'verlet'\n[time.verlet]\neuler_every = 0\n", "time.verlet.euler_every", "0", ">= 1"),
     ("[boundaries]\nlayers = -1\n", "boundaries.layers", "-1", ">= 0"),

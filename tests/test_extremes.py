@@ -32,7 +32,7 @@ def assert_clean(rc, tmp_path, capsys):
     return rc
 
 
-@pytest.mark.parametrize("cfl", ["0.05", "0.4", "1.0"])
+@pytest.mark.parametrize("cfl", ["0.05", "0.4", "1.0", "3.0"])
 def test_cfl_range(repo, tmp_path, capsys, cfl):
     rc = assert_clean(run(repo, tmp_path, f"time.cfl={cfl}"), tmp_path, capsys)
     if float(cfl) <= 0.4:

@@ -739,7 +739,9 @@ SCHEMA = section(
             choices={"symplectic": "symplectic position-Verlet (Leimkuhler 1996), 2nd order",
                      "verlet": "Verlet with periodic Euler steps, see [time.verlet]",
                      "predictor_corrector": "predictor-corrector of SPHysics (Monaghan 1989)"}),
-        key("cfl", float, 0.2, doc="Courant number of the variable time step", gt=0.0, le=1.0),
+        key("cfl", float, 0.2, doc="Courant number of the variable time step (0.1-0.3 is usual; "
+            "values past the scheme's stability limit are allowed, and the guards stop the run "
+            "when it blows up)", gt=0.0, le=10.0),
         key("dt_min", float, 1e-8, "s", "a time step below this is a collapse and stops the run", gt=0.0),
         section(
             "verlet", "Parameters of integrator = \"verlet\".",
