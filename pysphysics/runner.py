@@ -109,7 +109,7 @@ def build(case, offset=None) -> Setup:
     gravity = np.zeros(dim)
     gravity[-1] = -fl.gravity
     control = TimeStepControl(cfl=case.time.cfl, h=h, dt_min=case.time.dt_min)
-    guards = build_guards(case, scene, lower, upper, dx, wall)
+    guards = build_guards(case, scene, lower, upper, dx)
     sim = Simulation(particles, scheme, cells, integrator, control, rho0=fl.rho0, tait_b=b,
                      gamma=fl.gamma, c0=c0, gravity=gravity, guards=guards)
 
@@ -135,18 +135,14 @@ def build(case, offset=None) -> Setup:
     return Setup(case, scene, particles, scheme, sim, derived)
 
 
-GUARD_DEFAULTS = {"density_min": 0.7, "density_max": 1.3, "on_escape": "stop"}
-
-
-def build_guards(case, scene, lower, upper, dx, wall_thickness) -> Guards:
+def build_guards(case, scene, lower, upper, dx) -> Guards:
     """Per-step checks: density band, domain box, walls (a fluid particle more than dx/2 behind a
     tank face, below the top of the walls, has penetrated)."""
-    table = getattr(case, "guards", None)
-    cfg = {k: getattr(table, k, v) if table is not None else v for k, v in GUARD_DEFAULTS.items()}
+    g = case.guards
     bounds = Bounds(domain_lower=np.asarray(lower, float), domain_upper=np.asarray(upper, float),
                     wall_lower=scene.tank_lower.astype(float), wall_upper=scene.tank_upper.astype(float),
                     wall_top=float(scene.tank_upper[-1]), tolerance=0.5 * dx)
-    return Guards(bounds, case.fluid.rho0, cfg["density_min"], cfg["density_max"], cfg["on_escape"])
+    return Guards(bounds, case.fluid.rho0, g.density_min, g.density_max, g.on_escape)
 
 
 def describe(setup: Setup) -> str:
@@ -367,6 +363,35 @@ def restore_state(setup: Setup, arrays: dict, meta: dict, saved_case: dict, run_
         sim.guards.dropped = int(meta.get("dropped", 0))
 
 
+class StepClock:
+    """Observer: times the first step (numba compile or cache load) apart from the stepping rate
+    of the steps after it."""
+
+    def __init__(self, log: RunLog, threads: int):
+        self.log, self.threads = log, threads
+        self.t0 = time.perf_counter()
+        self.startup = 0.0
+        self.steps0 = None
+        self.t_run0 = self.t0
+
+    def on_step(self, sim, info):
+        if self.steps0 is None:
+            self.t_run0 = time.perf_counter()
+            self.startup = self.t_run0 - self.t0
+            self.steps0 = sim.step_count
+            self.log.write(f"environment: {json.dumps(environment_info(self.threads))}")
+            self.log.write(f"first step (compile or cache load + step): {self.startup:.2f} s")
+
+    def on_output(self, sim):
+        pass
+
+    def rate(self, sim) -> float:
+        """Particle-steps per second after the first step."""
+        elapsed = time.perf_counter() - self.t_run0
+        steps = sim.step_count - (self.steps0 if self.steps0 is not None else sim.step_count)
+        return steps * sim.particles.n / elapsed if elapsed > 0 and steps else 0.0
+
+
 class Checkpointer:
     """Observer: a checkpoint every ``every`` output frames (0: only at the end)."""
 
@@ -467,28 +492,13 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
     output = ParticleOutput(run_dir, restart_time=sim.time if restart is not None else None)
     if restart is None:
         output.frame(sim)  # the initial state, t = 0
-    every = int(getattr(case.output, "checkpoint_every", 10))
-    checkpoints = Checkpointer(run_dir, case.to_dict(), every)
+    checkpoints = Checkpointer(run_dir, case.to_dict(), case.output.checkpoint_every)
     times = output_times(end, case.output.interval)
-    # One step first, so compile / cache-load time is measured apart from the stepping rate.
-    t0 = time.perf_counter()
-    startup = 0.0
     outcome = "done"
-    steps0 = sim.step_count
-    t_run0 = time.perf_counter()
+    clock = StepClock(log, threads)
     try:
         with StopRequest() as stop:
-            if sim.time < end:
-                next_out = min([t for t in times if t > sim.time] or [end])
-                sim.advance(next_out)
-                if sim.time >= next_out:
-                    output.frame(sim)
-                    checkpoints.on_output(sim)
-                startup = time.perf_counter() - t0
-                log.write(f"environment: {json.dumps(environment_info(threads))}")
-                log.write(f"first step (compile or cache load + step): {startup:.2f} s")
-                steps0, t_run0 = sim.step_count, time.perf_counter()
-                sim.run(end, times, [output, log, checkpoints, *observers], stop=stop)
+            sim.run(end, times, [clock, output, log, checkpoints, *observers], stop=stop)
             if stop():
                 import signal as _signal
 
@@ -507,11 +517,8 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
         raise
     finally:
         wall = time.perf_counter() - t_wall0
-        run_time = time.perf_counter() - t_run0
-        steps = sim.step_count - steps0
-        rate = steps * setup.particles.n / run_time if run_time > 0 else 0.0
-        summary = RunSummary(run_dir, setup.particles.n, sim.step_count, sim.time, wall, startup,
-                             rate, fluid_outside_tank(setup), outcome,
+        summary = RunSummary(run_dir, setup.particles.n, sim.step_count, sim.time, wall,
+                             clock.startup, clock.rate(sim), fluid_outside_tank(setup), outcome,
                              sim.guards.dropped if sim.guards else 0)
         timings = {k: round(v, 4) for k, v in sim.timings.items()}
         log.write(f"timings (s): {json.dumps(timings)}")

@@ -17,6 +17,7 @@ particles (their density evolves, they do not move, boundary-boundary pairs are 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numba import literally, njit, prange
@@ -100,8 +101,8 @@ class Scheme:
 
     def terms(self) -> list[str]:
         """Human-readable list of the terms compiled into the pair loop."""
-        out = [f"kernel: {self.kernel} (support {support_radius(self.kernel):g} h)", "continuity (density rate)",
-               "pressure gradient (symmetric P/rho^2)"]
+        out = [f"kernel: {self.kernel} (support {support_radius(self.kernel):g} h)",
+               "continuity (density rate)", "pressure gradient (symmetric P/rho^2)"]
         if self.viscosity == "artificial":
             out.append(f"artificial viscosity (Monaghan; alpha={self.alpha:g}, beta={self.beta:g})")
         if self.viscosity in ("laminar", "laminar_sps"):
@@ -120,81 +121,87 @@ class Scheme:
                        "(separate pass)")
         return out
 
+    # Compiled functions and per-run constants, made once per scheme (cached_property writes to
+    # the instance dict, which a frozen dataclass allows).
+    @cached_property
+    def _loop(self):
+        return Specialised(pair_rates, self.kernel_id, self.viscosity_id, self.diffusion_id,
+                           self.dim)
+
+    @cached_property
+    def _filter(self):
+        fn = shepard_density if self.density_filter == "shepard" else mls_density
+        return Specialised(fn, self.kernel_id, self.dim)
+
+    @cached_property
+    def _sps_pass(self):
+        return Specialised(sps_stress_pass, self.kernel_id, self.dim)
+
+    @cached_property
+    def _loop_constants(self):
+        """The pair loop's scalar arguments, in its precision."""
+        real = PRECISIONS[self.precision]
+        scalars = tuple(real(v) for v in (
+            self.h, self.support, self.kernel_alpha, 0.01 * self.h * self.h, self.alpha, self.beta,
+            self.nu, self.delta * self.h * self.c0))
+        return scalars, tuple(real(v) for v in self.hydrostatic_coefficients)
+
+    @cached_property
+    def _work(self) -> dict:
+        """Work arrays, (re)made when the particle count changes."""
+        return {}
+
+    def _array(self, name, shape, dtype=np.float64):
+        a = self._work.get(name)
+        if a is None or a.shape != shape or a.dtype != dtype:
+            a = self._work[name] = np.zeros(shape, dtype)
+        return a
+
     def filter_density(self, particles, cells, step: int) -> bool:
         """Apply the density filter if this step is one of its steps; True if it ran."""
         if self.density_filter == "none" or step % self.filter_every:
             return False
-        out = np.empty(particles.n_fluid)
-        filt = self.__dict__.get("_filter")
-        if filt is None:
-            fn = shepard_density if self.density_filter == "shepard" else mls_density
-            filt = Specialised(fn, self.kernel_id, self.dim)
-            object.__setattr__(self, "_filter", filt)
-        filt(particles.pos, particles.rho, particles.mass, particles.n_fluid, cells.cell,
-             cells.ncell, cells.reach, cells.fluid_start, cells.boundary_start, self.h,
-             self.kernel_alpha, out)
+        out = self._array("filtered", (particles.n_fluid,))
+        self._filter(particles.pos, particles.rho, particles.mass, particles.n_fluid, cells.cell,
+                     cells.ncell, cells.reach, cells.fluid_start, cells.boundary_start, self.h,
+                     self.kernel_alpha, out)
         particles.rho[: particles.n_fluid] = out
         return True
 
     def sps_stress(self, particles, cells):
         """tau/rho^2 per particle, shape (6, n) (zero for walls), for the SPS model."""
-        n = particles.n
-        out = self.__dict__.get("_sps")
-        if out is None or out.shape[1] != n:
-            out = np.zeros((6, n))
-            object.__setattr__(self, "_sps", out)
-        fn = self.__dict__.get("_sps_fn")
-        if fn is None:
-            fn = Specialised(sps_stress_pass, self.kernel_id, self.dim)
-            object.__setattr__(self, "_sps_fn", fn)
-        fn(particles.pos, particles.vel, particles.rho, particles.mass, particles.n_fluid,
-           cells.cell, cells.ncell, cells.reach, cells.fluid_start, cells.boundary_start, self.h,
-           self.kernel_alpha, self.sps_delta, self.smagorinsky, self.blin, out)
+        out = self._array("sps", (6, particles.n))
+        self._sps_pass(particles.pos, particles.vel, particles.rho, particles.mass,
+                       particles.n_fluid, cells.cell, cells.ncell, cells.reach, cells.fluid_start,
+                       cells.boundary_start, self.h, self.kernel_alpha, self.sps_delta,
+                       self.smagorinsky, self.blin, out)
         return out
 
     def rates(self, particles, cells, p_over_rho2, sound, drho, acc, visc_max, gravity):
         """Evaluate d rho/dt (all particles) and d v/dt (fluid) into ``drho`` and ``acc``."""
-        loop = self.__dict__.get("_loop")
-        if loop is None:
-            loop = Specialised(pair_rates, self.kernel_id, self.viscosity_id, self.diffusion_id,
-                               self.dim)
-            object.__setattr__(self, "_loop", loop)
         sps = self.sps_stress(particles, cells) if self.viscosity == "laminar_sps" else _NO_SPS
-        real = PRECISIONS[self.precision]
-        scalars = tuple(real(v) for v in (
-            self.h, self.support, self.kernel_alpha, 0.01 * self.h * self.h, self.alpha, self.beta,
-            self.nu, self.delta * self.h * self.c0))
-        hydro = tuple(real(v) for v in self.hydrostatic_coefficients)
-        if real is np.float64:
-            loop(particles.pos, particles.vel, particles.rho, particles.mass, p_over_rho2, sound,
-                 particles.n_fluid, cells.cell, cells.ncell, cells.reach, cells.fluid_start,
-                 cells.boundary_start, *scalars, hydro, sps, gravity, drho, acc, visc_max)
+        scalars, hydro = self._loop_constants
+        common = (particles.n_fluid, cells.cell, cells.ncell, cells.reach, cells.fluid_start,
+                  cells.boundary_start, *scalars, hydro)
+        if self.precision == "float64":
+            self._loop(particles.pos, particles.vel, particles.rho, particles.mass, p_over_rho2,
+                       sound, *common, sps, gravity, drho, acc, visc_max)
             return
         # float32 pair loop: float32 copies in, float64 rates out; positions stay float64 (the
         # loop takes their differences before rounding).
-        b = self._buffers(particles.n, particles.dim)
-        for name, src in (("vel", particles.vel), ("rho", particles.rho), ("mass", particles.mass),
-                          ("pr2", p_over_rho2), ("sound", sound)):
-            np.copyto(b[name], src, casting="same_kind")
-        if sps is not _NO_SPS:
-            b["sps"] = sps.astype(np.float32)
-        loop(particles.pos, b["vel"], b["rho"], b["mass"], b["pr2"], b["sound"],
-             particles.n_fluid, cells.cell, cells.ncell, cells.reach, cells.fluid_start,
-             cells.boundary_start, *scalars, hydro, b["sps"], gravity.astype(np.float32),
-             b["drho"], b["acc"], b["vmax"])
-        np.copyto(drho, b["drho"])
-        np.copyto(acc, b["acc"])
-        np.copyto(visc_max, b["vmax"])
-
-    def _buffers(self, n, dim):
-        b = self.__dict__.get("_f32")
-        if b is None or b["rho"].size != n:
-            f = np.float32
-            b = {"vel": np.zeros((dim, n), f), "rho": np.zeros(n, f), "mass": np.zeros(n, f),
-                 "pr2": np.zeros(n, f), "sound": np.zeros(n, f), "sps": _NO_SPS.astype(f),
-                 "drho": np.zeros(n, f), "acc": np.zeros((dim, n), f), "vmax": np.zeros(n, f)}
-            object.__setattr__(self, "_f32", b)
-        return b
+        n, dim, f = particles.n, particles.dim, np.float32
+        ins = [self._array(name, np.shape(src), f) for name, src in (
+            ("vel32", particles.vel), ("rho32", particles.rho), ("mass32", particles.mass),
+            ("pr2_32", p_over_rho2), ("sound32", sound), ("sps32", sps), ("g32", gravity))]
+        for dst, src in zip(ins, (particles.vel, particles.rho, particles.mass, p_over_rho2, sound,
+                                  sps, gravity)):
+            np.copyto(dst, src, casting="same_kind")
+        outs = [self._array("drho32", (n,), f), self._array("acc32", (dim, n), f),
+                self._array("vmax32", (n,), f)]
+        vel, rho, mass, pr2, c, sps32, g32 = ins
+        self._loop(particles.pos, vel, rho, mass, pr2, c, *common, sps32, g32, *outs)
+        for dst, src in zip((drho, acc, visc_max), outs):
+            np.copyto(dst, src)
 
 
 @njit(**PARALLEL)
