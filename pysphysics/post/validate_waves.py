@@ -107,8 +107,12 @@ def plot(run_dir, result: dict, out):
 
 
 def run_validation(paddle: str, kh: float, out_root="runs/validation_waves", threads=None,
-                   dx: float = 0.005, depth_particles: int = 40, case_file=None) -> dict:
-    """Run the validation flume and compare with theory; writes result.json and waves.png."""
+                   dx: float = 0.005, depth_particles: int = 40, case_file=None,
+                   extra_overrides=()) -> dict:
+    """Run the validation flume and compare with theory; writes result.json and waves.png.
+
+    ``extra_overrides`` (``--set`` strings, e.g. ``time.integrator=verlet``) are applied after the
+    flume's own and recorded in the result."""
     import time
 
     from ..io.casefile import load_case
@@ -116,7 +120,7 @@ def run_validation(paddle: str, kh: float, out_root="runs/validation_waves", thr
 
     root = Path(__file__).resolve().parents[2]
     case_file = case_file or root / "cases" / f"wavetank_{paddle}.toml"
-    overrides = validation_overrides(paddle, kh, dx, depth_particles)
+    overrides = validation_overrides(paddle, kh, dx, depth_particles) + list(extra_overrides)
     case = load_case(case_file, overrides)
     run_dir = Path(out_root) / case.case.name
     t0 = time.perf_counter()
@@ -127,7 +131,8 @@ def run_validation(paddle: str, kh: float, out_root="runs/validation_waves", thr
     result = {"paddle": paddle, "kh": kh, "depth": depth, "dx": case.resolution.dx,
               "target_height": wm.wave_height, "period_target": wm.period,
               "height_ratio": m["height"] / wm.wave_height, "period_ratio": m["period"] / wm.period,
-              "particles": summary.particles, "steps": summary.steps, "wall_time_s": wall,
+              "integrator": case.time.integrator, "precision": case.physics.precision,
+              "extra_overrides": list(extra_overrides), "particles": summary.particles, "steps": summary.steps, "wall_time_s": wall,
               "particle_steps_per_s": summary.particle_steps_per_second, **m}
     (run_dir / "result.json").write_text(json.dumps(result, indent=2, default=float) + "\n")
     plot(run_dir, result, run_dir / "waves.png")
@@ -142,8 +147,11 @@ def main(argv=None):
     ap.add_argument("--depth-particles", type=int, default=40)
     ap.add_argument("--threads", type=int)
     ap.add_argument("--out", default="runs/validation_waves")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="extra case override, e.g. --set time.integrator=verlet")
     a = ap.parse_args(argv)
-    r = run_validation(a.paddle, a.kh, a.out, a.threads, a.dx, a.depth_particles)
+    r = run_validation(a.paddle, a.kh, a.out, a.threads, a.dx, a.depth_particles,
+                       extra_overrides=a.set)
     print(json.dumps({k: v for k, v in r.items() if k != "gauges"}, indent=2, default=float))
 
 
