@@ -6,6 +6,13 @@
 - :class:`PredictorCorrector`: the predictor-corrector scheme of SPHysics (Monaghan 1989): a half
   step with the rates at n, the rates again at n+1/2, a corrected half step, then extrapolation
   ``phi^{n+1} = 2 phi^{n+1/2} - phi^n``; two rate evaluations per step.
+- :class:`Leapfrog`: velocity-Verlet (kick-drift-kick) leapfrog (Swope et al. 1982, J. Chem. Phys.
+  76, 637): ``x^{n+1} = x^n + dt v^n + dt^2/2 a^n``, the rates at ``x^{n+1}`` with the velocity and
+  density predicted at n+1 (``v^n + dt a^n``, ``rho^n + dt drho^n``), then
+  ``v^{n+1} = v^n + dt/2 (a^n + a^{n+1})`` and ``rho^{n+1} = rho^n + dt/2 (drho^n + drho^{n+1})``.
+  Second order like :class:`Symplectic`, but one rate evaluation per step: the rates that end a
+  step start the next one. (Evaluating at the half-kicked v and rho instead lags the pressure by
+  half a step and created energy on the dam break.)
 - :class:`Verlet`: the Verlet scheme of SPHysics (Verlet 1967; Gomez-Gesteira et al. 2012) with an
   Euler step every ``euler_every`` steps to keep the two interleaved solutions coupled; one rate
   evaluation per step.
@@ -147,6 +154,85 @@ class PredictorCorrector(Symplectic):
     corrector = staticmethod(predictor_corrector_final)
 
 
+@njit(**SERIAL)
+def leapfrog_predict(pos, vel, rho, acc, drho, n_fluid, dt, rho0):
+    """``x^{n+1} = x^n + dt (v^n + dt/2 a^n)``; ``v`` and ``rho`` predicted at n+1 with the rates at n
+    (``v^n + dt a^n``, ``rho^n + dt drho^n``; walls kept at or above rho0)."""
+    dim = pos.shape[0]
+    half = 0.5 * dt
+    for d in range(dim):
+        for i in range(n_fluid):
+            a = acc[d, i]
+            pos[d, i] += dt * (vel[d, i] + half * a)
+            vel[d, i] += dt * a
+    for i in range(n_fluid):
+        rho[i] += dt * drho[i]
+    for i in range(n_fluid, rho.size):
+        rho[i] = max(rho[i] + dt * drho[i], rho0)
+
+
+@njit(**SERIAL)
+def leapfrog_correct(vel, rho, acc, drho, acc_n, drho_n, n_fluid, dt, rho0):
+    """``v^{n+1} = v^n + dt/2 (a^n + a^{n+1})``, written as a correction of the prediction (density
+    alike); the new rates then become the old ones of the next step."""
+    dim = vel.shape[0]
+    half = 0.5 * dt
+    for d in range(dim):
+        for i in range(n_fluid):
+            vel[d, i] += half * (acc[d, i] - acc_n[d, i])
+            acc_n[d, i] = acc[d, i]
+    for i in range(rho.size):
+        r = rho[i] + half * (drho[i] - drho_n[i])
+        rho[i] = r if i < n_fluid else max(r, rho0)
+        drho_n[i] = drho[i]
+
+
+class Leapfrog:
+    """Velocity-Verlet leapfrog with predicted rates; 1 rate evaluation per step (see the module docstring).
+
+    The rates that close a step open the next one, so they are kept in the particle extras (the cell
+    sort permutes them, dropped particles take theirs along, checkpoints hold them: a restart
+    continues bit for bit), and the next step's dt is chosen from them as the step ends.
+    """
+
+    name = "leapfrog"
+    evaluations_per_step = 1
+
+    def setup(self, particles):
+        particles.extras["rate_acc"] = np.zeros_like(particles.vel)
+        particles.extras["rate_drho"] = np.zeros_like(particles.rho)
+        self._dt_next = None  # None: no rates for the current state yet
+
+    def resize(self, particles):
+        pass  # the rates live in the particle extras, which are resized with the particles
+
+    def state(self) -> dict:
+        return {"dt_next": self._dt_next}
+
+    def restore(self, state: dict):
+        self._dt_next = state["dt_next"]
+
+    def step(self, sim) -> float:
+        p = sim.particles
+        ex = p.extras
+        if self._dt_next is None:  # first step: the rates of state n
+            sim.sort()
+            sim.evaluate_rates()
+            np.copyto(ex["rate_acc"], sim.acc)
+            np.copyto(ex["rate_drho"], sim.drho)
+            self._dt_next = sim.stable_dt()
+        dt = sim.cap_dt(self._dt_next)
+        leapfrog_predict(p.pos, p.vel, p.rho, ex["rate_acc"], ex["rate_drho"], p.n_fluid, dt,
+                         sim.rho0)
+        sim.move_boundaries(sim.time + dt)
+        sim.sort()  # permutes the rates at n in the extras with the particles
+        sim.evaluate_rates()
+        leapfrog_correct(p.vel, p.rho, sim.acc, sim.drho, ex["rate_acc"], ex["rate_drho"],
+                         p.n_fluid, dt, sim.rho0)
+        self._dt_next = sim.stable_dt()
+        return dt
+
+
 class Verlet:
     """SPHysics Verlet scheme with an Euler step every ``euler_every`` steps; 1 evaluation per step."""
 
@@ -186,5 +272,5 @@ class Verlet:
         return dt
 
 
-INTEGRATORS = {"symplectic": Symplectic, "verlet": Verlet,
+INTEGRATORS = {"symplectic": Symplectic, "leapfrog": Leapfrog, "verlet": Verlet,
                "predictor_corrector": PredictorCorrector}

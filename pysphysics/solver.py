@@ -116,6 +116,16 @@ class Simulation:
         self.timings["rates"] += _time.perf_counter() - t0
 
     def choose_dt(self) -> float:
+        """The time step from the rates just evaluated, shortened to end at the next target time."""
+        return self.cap_dt(self.stable_dt())
+
+    def cap_dt(self, dt: float) -> float:
+        """``dt`` shortened so that the step in progress does not overshoot the target time."""
+        return min(dt, self._dt_cap)
+
+    def stable_dt(self) -> float:
+        """The CFL time step of the rates just evaluated; raises GuardFailure on non-finite rates
+        or a collapsed step."""
         amax, vmax, cmax, mu, nonfinite = step_maxima(self.acc, self.particles.vel,
                                                       self.particles.rho, self.sound,
                                                       self.visc_max, self.particles.n_fluid)
@@ -136,7 +146,7 @@ class Simulation:
                 f"the time step collapsed to {dt:.3g} s (< time.dt_min = {self.control.dt_min:g} s) "
                 f"at t = {self.time:.6g} s, step {self.step_count}: max |a| = {amax:.3g} m/s^2, "
                 f"max |v| = {vmax:.3g} m/s.", EXIT_DIVERGED, np.argsort(a2)[-10:])
-        return min(dt, self._dt_cap)
+        return dt
 
     # --- the loop --------------------------------------------------------------------------------
     def advance(self, until: float) -> StepInfo:

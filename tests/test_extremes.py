@@ -61,7 +61,7 @@ def test_violent_column_ten_times_taller(repo, tmp_path, capsys):
     assert_clean(rc, tmp_path, capsys)
 
 
-@pytest.mark.parametrize("integrator", ["verlet", "predictor_corrector"])
+@pytest.mark.parametrize("integrator", ["leapfrog", "verlet", "predictor_corrector"])
 def test_other_integrators_on_the_dam_break(repo, tmp_path, capsys, integrator):
     rc = run(repo, tmp_path, f"time.integrator={integrator}", end="0.8")
     assert_clean(rc, tmp_path, capsys)

@@ -41,7 +41,7 @@ def run(repo, integrator, end=0.25):
     return e0, np.array(energies), com - com0, sim.step_count
 
 
-@pytest.mark.parametrize("integrator", ["symplectic", "verlet", "predictor_corrector"])
+@pytest.mark.parametrize("integrator", ["symplectic", "leapfrog", "verlet", "predictor_corrector"])
 def test_energy_is_not_created(repo, integrator):
     e0, energies, dcom, steps = run(repo, integrator)
     assert steps > 100
@@ -53,7 +53,7 @@ def test_energy_is_not_created(repo, integrator):
     assert dcom[-1] < 0 and dcom[0] > 0  # centre of mass moves down and towards the open side
 
 
-@pytest.mark.parametrize("other", ["verlet", "predictor_corrector"])
+@pytest.mark.parametrize("other", ["leapfrog", "verlet", "predictor_corrector"])
 def test_integrators_agree(repo, other):
     _, _, d_sym, _ = run(repo, "symplectic")
     _, _, d_other, _ = run(repo, other)

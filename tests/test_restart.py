@@ -40,7 +40,7 @@ def uninterrupted(repo, tmp_path_factory):
     return reference_run(repo, tmp_path_factory)
 
 
-@pytest.mark.parametrize("integrator", ["symplectic", "verlet"])
+@pytest.mark.parametrize("integrator", ["symplectic", "leapfrog", "verlet"])
 def test_stop_and_restart_gives_identical_arrays(repo, tmp_path, tmp_path_factory, integrator):
     uninterrupted = reference_run(repo, tmp_path_factory, integrator)
     case = load_case(repo / "cases" / "dambreak_2d.toml", COARSE + [f"time.integrator={integrator}"])

@@ -956,6 +956,8 @@ SCHEMA = section(
         "time", "Time integration with a variable time step.",
         key("integrator", str, "symplectic", doc="time integration scheme",
             choices={"symplectic": "symplectic position-Verlet (Leimkuhler 1996), 2nd order",
+                     "leapfrog": "kick-drift-kick leapfrog, 2nd order, 1 rate evaluation per step "
+                     "(about twice as fast as symplectic)",
                      "verlet": "Verlet with periodic Euler steps, see [time.verlet]",
                      "predictor_corrector": "predictor-corrector of SPHysics (Monaghan 1989)"}),
         key("cfl", float, 0.2, "-", doc="Courant number of the variable time step (0.1-0.3 is usual; "
