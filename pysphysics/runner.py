@@ -277,6 +277,7 @@ def environment_info(threads: int) -> dict:
         "platform": platform.platform(),
         "threads": threads,
         "threading_layer": threading_layer(),
+        "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY", ""),
     }
 
 
