@@ -1,0 +1,131 @@
+"""benchmarks/suite.py in --quick mode: the CSVs it writes hold what the performance issue asks
+for (counted neighbour evaluations, the step split, memory per particle, the term variants), and
+it writes nowhere but where it is told. No timing is asserted: the machine may be loaded."""
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SUITE = REPO / "benchmarks" / "suite.py"
+sys.path.insert(0, str(SUITE.parent))
+
+import suite  # noqa: E402
+
+
+def repo_files():
+    """Files of the repository outside the numba/pytest caches and the run folders (other jobs
+    write there), plus whatever is in runs/benchmarks (the suite's default output folder)."""
+    skip = {"__pycache__", ".pytest_cache", "runs"}
+    files = {p for p in REPO.rglob("*")
+             if p.is_file() and not skip & set(p.relative_to(REPO).parts)}
+    bench = REPO / "runs" / "benchmarks"
+    if bench.is_dir():
+        files |= {(p, p.stat().st_mtime_ns) for p in bench.rglob("*")}
+    return files
+
+
+def read(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("suite")
+    before = repo_files()
+    res = subprocess.run([sys.executable, str(SUITE), "--quick", "--csv", str(out / "suite.csv")],
+                         cwd=out, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    assert repo_files() == before, "the suite wrote into the repository"
+    return out, res.stdout
+
+
+def test_table_rows_and_columns(quick):
+    out, stdout = quick
+    rows = read(out / "suite.csv")
+    assert rows and set(suite.COLUMNS) <= set(rows[0])
+    assert {(r["case"], r["precision"], r["threads"]) for r in rows} == {
+        ("dambreak_2d", "float64", "1"), ("dambreak_3d", "float64", "1")}
+    assert len(rows) == 3  # 2D ~2k and ~8k, 3D ~11k
+    for word in ("p-steps/s", "load average", "threading layer", "memory", "term"):
+        assert word in stdout
+
+
+def test_counted_neighbours_are_plausible(quick):
+    for r in read(quick[0] / "suite.csv"):
+        n, nf, pairs = int(r["n"]), int(r["n_fluid"]), int(r["pairs"])
+        assert 0 < nf < n and pairs > 0
+        assert float(r["neighbour_evals_per_s"]) > 0
+        assert float(r["evals_per_thread_s"]) == pytest.approx(float(r["neighbour_evals_per_s"]))
+        assert int(r["evaluations_per_step"]) == 2  # symplectic
+        per_fluid = float(r["neighbours_per_fluid_particle"])
+        # h = 1.7 dx, support 2h: a full 2D disc holds ~36 lattice neighbours, a 3D ball ~160;
+        # the free surface and the walls' edges hold fewer.
+        if r["dim"] == "2":
+            assert 20 < per_fluid < 40
+        else:
+            assert 80 < per_fluid < 175
+        assert 0 < float(r["neighbours_per_particle"]) < per_fluid  # walls gather fluid only
+
+
+def test_step_split_and_output(quick):
+    for r in read(quick[0] / "suite.csv"):
+        parts = [float(r[k]) for k in ("sort_pct", "rates_pct", "rest_pct")]
+        assert all(p >= 0 for p in parts) and sum(parts) == pytest.approx(100.0)
+        assert float(r["vtu_ms"]) > 0 and float(r["step_ms"]) > 0
+        assert float(r["particle_steps_per_s"]) * float(r["ns_per_particle_step"]) == \
+            pytest.approx(1e9)
+    by_case = {}
+    for r in read(quick[0] / "suite.csv"):
+        by_case.setdefault(r["case"], []).append(float(r["cost_vs_smallest"]))
+    assert all(min(v) == pytest.approx(1.0) for v in by_case.values())
+
+
+def test_memory_per_particle(quick):
+    for r in read(quick[0] / "suite.csv"):
+        dim = int(r["dim"])
+        state = (2 * dim + 1) * 8  # pos, vel and rho alone, float64
+        per = float(r["bytes_per_particle"])
+        assert per > state
+        parts = sum(float(r[f"bytes_{k}"]) for k in ("particles", "simulation", "cells",
+                                                       "scheme", "integrator"))
+        assert parts / int(r["n"]) == pytest.approx(per)
+        assert float(r["bytes_particles"]) / int(r["n"]) >= state
+        assert float(r["rss_bytes_per_particle"]) >= 0
+
+
+def test_term_variants(quick):
+    rows = read(quick[0] / "suite_terms.csv")
+    names = [v for v, _ in suite.term_variants(int(rows[0]["steps"]))]
+    assert [r["variant"] for r in rows] == names
+    assert float(rows[0]["ratio_vs_baseline"]) == 1.0
+    assert all(float(r["particle_steps_per_s"]) > 0 for r in rows)
+    evals = {r["variant"]: int(r["evaluations_per_step"]) for r in rows}
+    assert evals["time.integrator=verlet"] == evals["time.integrator=leapfrog"] == 1 and evals["baseline (default case)"] == 2
+    assert not (quick[0] / "suite_startup.csv").exists()  # --quick skips the cold start
+
+
+def test_arrays_are_counted_once():
+    a = np.zeros((2, 100))
+
+    class Holder:
+        def __init__(self):
+            self.a, self.view, self.more = a, a[0], {"b": np.zeros(10, np.float32)}
+            self.snapshot = (0.0, 1, {"c": np.zeros(5)})
+            self.scalar = 3.0
+
+    seen = {}
+    suite._add_arrays(Holder(), seen)
+    assert sum(seen.values()) == a.nbytes + 40 + 40
+
+
+def test_flatness_is_relative_to_the_smallest_size():
+    rows = [dict(case="c", precision="p", threads=1, n=n, ns_per_particle_step=ns)
+            for n, ns in ((400, 300.0), (100, 200.0), (200, 250.0))]
+    suite.add_flatness(rows)
+    assert [r["cost_vs_smallest"] for r in rows] == [1.5, 1.0, 1.25]
