@@ -5,6 +5,7 @@ the cost of each optional term, printed as one table (plus small sections) and w
                                [--steps K] [--warmup K] [--threads 1 2]
                                [--precisions float64 float32] [--repeat R]
                                [--no-startup] [--no-terms]
+                               [--set KEY=VALUE ...]
 
 What is measured, and how:
 
@@ -69,6 +70,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from pysphysics.memory import add_arrays
 
 REPO = Path(__file__).resolve().parents[1]
 CASES = {
@@ -138,25 +141,6 @@ def time_steps(sim, steps: int):
     return elapsed, {k: sim.timings[k] - before[k] for k in before}
 
 
-def _add_arrays(x, seen: dict, depth: int = 0):
-    """Record the numpy arrays in ``x``: an array, a dict/list/tuple of them or (at the top level)
-    the attributes of an object. Views count once, through the array that owns the memory."""
-    if isinstance(x, np.ndarray):
-        root = x
-        while isinstance(root.base, np.ndarray):
-            root = root.base
-        seen[id(root)] = root.nbytes
-    elif isinstance(x, dict):
-        for v in x.values():
-            _add_arrays(v, seen, depth + 1)
-    elif isinstance(x, (list, tuple)):
-        for v in x:
-            _add_arrays(v, seen, depth + 1)
-    elif depth == 0 and hasattr(x, "__dict__"):
-        for v in vars(x).values():
-            _add_arrays(v, seen, depth + 1)
-
-
 def held_bytes(setup) -> dict:
     """Bytes of the arrays held by each part of a running setup (an array shared by two parts is
     counted in the first)."""
@@ -165,8 +149,7 @@ def held_bytes(setup) -> dict:
              "cells": sim.cells, "scheme": setup.scheme._work, "integrator": sim.integrator}
     seen, out = {}, {}
     for name, obj in parts.items():
-        mine = {}
-        _add_arrays(obj, mine)
+        mine = add_arrays(obj, {})
         out[name] = sum(v for k, v in mine.items() if k not in seen)
         seen.update(mine)
     return out
@@ -330,7 +313,8 @@ def size_rows(opts, info: dict) -> list[dict]:
             for precision in opts["precisions"]:
                 spec = dict(path=str(path), dx=dx, tiny_dx=TINY_DX[dim], threads=opts["threads"],
                             steps=steps, warmup=opts["warmup"] or steps, repeat=opts["repeat"],
-                            overrides=base + [f"physics.precision={precision}"])
+                            overrides=base + opts["overrides"]
+                            + [f"physics.precision={precision}"])
                 load = os.getloadavg()[0]
                 res = run_worker(spec)
                 info.setdefault("threading_layer", res["threading_layer"])
@@ -513,6 +497,8 @@ def parse_args(argv=None):
     p.add_argument("--repeat", type=int, default=1, help="timed blocks per row (median)")
     p.add_argument("--no-startup", action="store_true", help="skip the cold/warm start-up")
     p.add_argument("--no-terms", action="store_true", help="skip the optional-term costs")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="case override for every size row, e.g. --set time.integrator=leapfrog")
     p.add_argument("--worker", help=argparse.SUPPRESS)
     return p.parse_args(argv)
 
@@ -526,6 +512,7 @@ def options(a) -> dict:
         if getattr(a, key) is not None:
             opts[key] = getattr(a, key)
     opts["repeat"] = a.repeat
+    opts["overrides"] = list(a.overrides)
     opts["startup"] = opts["startup"] and not a.no_startup
     opts["terms"] = not a.no_terms
     return opts
@@ -560,7 +547,8 @@ def main(argv=None):
           f"machine), {platform.processor() or platform.machine()}, python "
           f"{platform.python_version()}")
     before, after = (", ".join(f"{v:.2f}" for v in info[k]) for k in ("load_before", "load_after"))
-    print(f"load average (1, 5, 15 min) before: {before}; after: {after}\n")
+    print(f"load average (1, 5, 15 min) before: {before}; after: {after}")
+    print(f"case overrides of the size rows: {' '.join(opts['overrides']) or 'none'}\n")
     print_table(rows)
     print_memory(rows)
     if terms:

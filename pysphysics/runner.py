@@ -26,6 +26,7 @@ from .eos import hydrostatic_density, speed_of_sound, tait_b
 from .integrators import INTEGRATORS
 from .io.schema import min_wall_layers
 from .kernels import support_radius
+from .memory import run_bytes
 from .neighbours import CellList
 from .particles import ParticleSet
 from .scheme import Scheme
@@ -176,7 +177,6 @@ def build(case, offset=None) -> Setup:
 
     # At rest the acceleration is g and the sound speed c0: the first step's value.
     dt0 = control(fl.gravity, c0 * (rho_fluid.max() / fl.rho0) ** (0.5 * (fl.gamma - 1)), 0.0)
-    work_bytes = sim.acc.nbytes + 5 * sim.drho.nbytes + cells.cell.nbytes
     derived = {
         "fluid_particles": particles.n_fluid,
         "boundary_particles": particles.n_boundary,
@@ -189,7 +189,7 @@ def build(case, offset=None) -> Setup:
         "first_dt": dt0,
         "steps_to_end_estimate": int(math.ceil(case.case.end_time / dt0)),
         "rate_evaluations_per_step": integrator.evaluations_per_step,
-        "memory_MiB": (particles.nbytes() + work_bytes) / 2**20,
+        "memory_MiB": run_bytes(sim) / 2**20,
         "cells": [int(c) for c in cells.ncell],
         "pair_loop_terms": scheme.terms(),
     }

@@ -120,7 +120,7 @@ def test_arrays_are_counted_once():
             self.scalar = 3.0
 
     seen = {}
-    suite._add_arrays(Holder(), seen)
+    suite.add_arrays(Holder(), seen)
     assert sum(seen.values()) == a.nbytes + 40 + 40
 
 
