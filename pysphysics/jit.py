@@ -12,8 +12,8 @@ import os
 
 # Threads sleep instead of spinning while they wait for the next parallel region. With OpenMP's
 # default (spin, then sleep) a 2-thread run on a machine that other jobs keep busy was slower than
-# 1 thread: 0.80x, against 1.14x with passive waiting, measured with benchmarks/bench_dambreak.py
-# beside four 1-thread runs on 2 cores (docs/performance.md). Set before numba loads its OpenMP
+# 1 thread (median 0.86x over 6 processes), against 1.31x with passive waiting, measured with
+# benchmarks/bench_dambreak.py beside four 1-thread runs on 2 cores (docs/performance.md). Set before numba loads its OpenMP
 # threading layer (at the first parallel call); a user's own setting wins. The layer is numba's
 # default choice (TBB if installed, else OpenMP, else its workqueue).
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
