@@ -89,6 +89,11 @@ DEFAULT_SURFACE_STEP = 0.25
 _CHUNK = 32  # points per parallel work item: scratch arrays are allocated once per chunk
 
 
+#: Where the walls fill more than this fraction of a point's kernel volume, the point counts as
+#: solid for the surface search (no water there): the open-space fraction divides by 1 - phi_w.
+SOLID_FRACTION = 0.75
+
+
 @njit(**INLINE)
 def _point_cell(p, origin, inv_cell, ncell, dim):
     """Cell index of point ``p`` (x fastest), clamped into the grid as in :mod:`.neighbours`."""
@@ -130,6 +135,47 @@ def _fraction_at(kernel_id, dim, pos, vol, start, ncell, reach, origin, inv_cell
             if r2 < q2max:
                 s0 += vol[j] * kernel_value(kernel_id, np.sqrt(r2), alpha)
     return s0
+
+
+@njit(**SERIAL)
+def _open_fraction_at(kernel_id, dim, pos, vol, wet, start, ncell, reach, origin, inv_cell,
+                      box_lo, box_hi, p, inv_h, alpha, q2max):
+    """psi(p) = phi_f / (1 - phi_w): the part of the space not taken by walls that holds water
+    (``wet[j]`` = 1 for fluid, 0 for wall particles); 0 where the walls fill more than
+    SOLID_FRACTION."""
+    if _outside(p, box_lo, box_hi, dim):
+        return 0.0
+    c = _point_cell(p, origin, inv_cell, ncell, dim)
+    nrows = (2 * reach + 1) ** (dim - 1)
+    fluid = 0.0
+    solid = 0.0
+    for row in range(nrows):
+        j0, j1 = row_range(c, row, ncell, dim, start, reach)
+        for j in range(np.uint64(j0), np.uint64(j1)):
+            r2 = 0.0
+            for d in range(dim):
+                dd = (pos[d, j] - p[d]) * inv_h
+                r2 += dd * dd
+            if r2 < q2max:
+                w = vol[j] * kernel_value(kernel_id, np.sqrt(r2), alpha)
+                if wet[j] > 0.0:
+                    fluid += w
+                else:
+                    solid += w
+    if solid > SOLID_FRACTION:
+        return 0.0
+    return fluid / (1.0 - solid)
+
+
+@njit(**SERIAL)
+def _surface_fraction(kernel_id, dim, pos, vol, wet, start, ncell, reach, origin, inv_cell,
+                      box_lo, box_hi, p, inv_h, alpha, q2max):
+    """The fraction the surface search uses: phi, or psi when wall particles are given."""
+    if wet.size == 0:
+        return _fraction_at(kernel_id, dim, pos, vol, start, ncell, reach, origin, inv_cell,
+                            box_lo, box_hi, p, inv_h, alpha, q2max)
+    return _open_fraction_at(kernel_id, dim, pos, vol, wet, start, ncell, reach, origin, inv_cell,
+                             box_lo, box_hi, p, inv_h, alpha, q2max)
 
 
 @njit(**INLINE)
@@ -287,9 +333,10 @@ def interpolate_points(kernel_id, dim, pos, vol, fields, start, ncell, reach, or
 
 
 @njit(**PARALLEL)
-def surface_lines(kernel_id, dim, pos, vol, start, ncell, reach, origin, inv_cell, box_lo, box_hi,
-                  lines, z_min, z_max, nsteps, level, inv_h, alpha, q2max, elevation, found):
-    """Highest z in [z_min, z_max] where phi crosses ``level`` on each vertical line.
+def surface_lines(kernel_id, dim, pos, vol, wet, start, ncell, reach, origin, inv_cell, box_lo,
+                  box_hi, lines, z_min, z_max, nsteps, level, inv_h, alpha, q2max, elevation, found):
+    """Highest z in [z_min, z_max] where phi (psi when ``wet`` is not empty, see
+    :func:`_open_fraction_at`) crosses ``level`` on each vertical line.
 
     Line g is at horizontal coordinates ``lines[:, g]``; it is sampled at ``nsteps + 1`` levels
     from z_max down to z_min. The first sample with phi >= level below one with phi < level
@@ -313,14 +360,14 @@ def surface_lines(kernel_id, dim, pos, vol, start, ncell, reach, origin, inv_cel
             k0 = min(int(np.floor((z_max - box_hi[zc]) / dz)), nsteps)
         z_hi = z_max - k0 * dz
         p[zc] = z_hi
-        f_hi = _fraction_at(kernel_id, dim, pos, vol, start, ncell, reach, origin, inv_cell,
+        f_hi = _surface_fraction(kernel_id, dim, pos, vol, wet, start, ncell, reach, origin, inv_cell,
                             box_lo, box_hi, p, inv_h, alpha, q2max) - level
         if f_hi >= 0.0:
             continue  # fluid up to z_max: the surface is above the line's range
         for k in range(k0 + 1, nsteps + 1):
             z_lo = z_min if k == nsteps else z_max - k * dz
             p[zc] = z_lo
-            f_lo = _fraction_at(kernel_id, dim, pos, vol, start, ncell, reach, origin, inv_cell,
+            f_lo = _surface_fraction(kernel_id, dim, pos, vol, wet, start, ncell, reach, origin, inv_cell,
                                 box_lo, box_hi, p, inv_h, alpha, q2max) - level
             if f_lo >= 0.0:
                 # bracket [z_lo, z_hi] with f_lo >= 0 > f_hi; Illinois iteration
@@ -330,7 +377,7 @@ def surface_lines(kernel_id, dim, pos, vol, start, ncell, reach, origin, inv_cel
                 for _ in range(60):
                     z = (a_z * fb - b_z * fa) / (fb - fa)
                     p[zc] = z
-                    fz = _fraction_at(kernel_id, dim, pos, vol, start, ncell, reach, origin,
+                    fz = _surface_fraction(kernel_id, dim, pos, vol, wet, start, ncell, reach, origin,
                                       inv_cell, box_lo, box_hi, p, inv_h, alpha, q2max) - level
                     if fz >= 0.0:
                         a_z, fa = z, fz
@@ -360,13 +407,20 @@ class Interpolator:
     kernel : kernel name, one of :data:`pysphysics.kernels.KERNELS`.
     h : smoothing length (m).
     dim : 2 or 3; taken from ``positions`` when omitted.
+    walls : optional (positions (dim, k), volumes (k,)) of wall particles. Used only by
+        :meth:`surface_elevation`, which then finds where the open-space fraction
+        psi = phi_f / (1 - phi_w) crosses the level (phi_f, phi_w: the fluid's and the walls'
+        kernel-summed volume): the fraction of the space not taken by walls that holds water. Far
+        from walls psi = phi; on a bed it sees a film one particle thick (phi alone never reaches
+        0.5 there), and beside a wall it is not lowered by the wall's missing volume.
 
     The caller's arrays are copied and never reordered. The permutation into cell order is kept, so
     fields passed later in the caller's order (same particles, same order as ``positions``) are
     gathered consistently.
     """
 
-    def __init__(self, positions, volumes, kernel: str, h: float, dim: int | None = None):
+    def __init__(self, positions, volumes, kernel: str, h: float, dim: int | None = None,
+                 walls=None):
         pos = np.asarray(positions, dtype=np.float64)
         if pos.ndim != 2:
             raise ValueError(f"positions must have shape (dim, n), got {pos.shape}")
@@ -408,6 +462,31 @@ class Interpolator:
                             np.zeros(self._cells.ncells, dtype=np.int64))
         self.pos = np.ascontiguousarray(pos[:, self.order])
         self.vol = np.ascontiguousarray(vol[self.order])
+        self._surface_set = (self.pos, self.vol, np.empty(0), self._cells)
+        if walls is not None and n:
+            self._surface_set = self._with_walls(pos, vol, *walls)
+
+    def _with_walls(self, pos, vol, wall_pos, wall_vol):
+        """(positions, volumes, wet flags, cell list) of the fluid and the walls near it, sorted."""
+        wall_pos = np.asarray(wall_pos, dtype=np.float64).reshape(self.dim, -1)
+        wall_vol = np.asarray(wall_vol, dtype=np.float64).reshape(-1)
+        if wall_vol.size != wall_pos.shape[1]:
+            raise ValueError(f"walls: {wall_vol.size} volumes for {wall_pos.shape[1]} positions")
+        # walls beyond one support from the padded fluid box never reach a point inside it
+        near = np.all((wall_pos > (self.box_lo - self.support)[:, None])
+                      & (wall_pos < (self.box_hi + self.support)[:, None]), axis=0)
+        all_pos = np.ascontiguousarray(np.hstack([pos, wall_pos[:, near]]))
+        all_vol = np.concatenate([vol, wall_vol[near]])
+        wet = np.concatenate([np.ones(vol.size), np.zeros(int(near.sum()))])
+        lo = self.box_lo - self.support
+        hi = self.box_hi + self.support
+        cells = CellList(lo, hi, self.support, cells_per_support=2)
+        order = np.empty(all_vol.size, dtype=np.int64)
+        counting_sort_block(all_pos, 0, all_vol.size, cells.origin, cells.inv_cell, cells.ncell,
+                            np.empty(all_vol.size, dtype=np.int64), cells.fluid_start, order,
+                            np.zeros(cells.ncells, dtype=np.int64))
+        return (np.ascontiguousarray(all_pos[:, order]), np.ascontiguousarray(all_vol[order]),
+                np.ascontiguousarray(wet[order]), cells)
 
     @classmethod
     def from_particles(cls, particles, kernel: str, h: float) -> Interpolator:
@@ -497,7 +576,7 @@ class Interpolator:
                           level: float = 0.5) -> np.ndarray:
         """Free-surface elevation on vertical lines: the highest z in [z_min, z_max] where the fluid
         fraction crosses ``level`` (0.5: the surface of the particles' volume, dx/2 above the top
-        particles' centres, see the module docstring).
+        particles' centres, see the module docstring); with ``walls``, the open-space fraction.
 
         ``x_positions``: 2D (m,) x of each line; 3D (2, m) (x, y). The line is sampled every ``dz``
         (default :data:`DEFAULT_SURFACE_STEP` h) from z_max down, and the crossing found is refined
@@ -525,9 +604,9 @@ class Interpolator:
         m = xs.shape[1]
         elevation = np.empty(m)
         found = np.empty(m, dtype=np.int8)
-        cl = self._cells
+        pos, vol, wet, cl = self._surface_set
         q = support_radius(self.kernel)
-        surface_lines(self.kernel_id, self.dim, self.pos, self.vol, cl.fluid_start, cl.ncell,
+        surface_lines(self.kernel_id, self.dim, pos, vol, wet, cl.fluid_start, cl.ncell,
                       cl.reach, cl.origin, cl.inv_cell, self.box_lo, self.box_hi,
                       np.ascontiguousarray(xs), float(z_min), float(z_max), nsteps, float(level),
                       1.0 / self.h, self.alpha, q * q, elevation, found)

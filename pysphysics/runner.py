@@ -508,7 +508,8 @@ def gauge_recorder(setup: Setup, run_dir: Path, restart_time=None):
     return GaugeRecorder(run_dir, kernel=case.physics.kernel, h=setup.scheme.h, dim=dim,
                          interval=g.interval, surface_points=surface, probe_points=probes,
                          z_range=(float(scene.tank_lower[-1]), float(top)),
-                         still_level=float(scene.water_level), restart_time=restart_time)
+                         still_level=float(scene.water_level), restart_time=restart_time,
+                         surface_walls=g.surface_walls)
 
 
 class StopRequest:

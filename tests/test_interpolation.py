@@ -309,3 +309,62 @@ def test_from_particles_and_input_checks():
     assert empty.fluid_fraction(np.zeros((2, 3))).tolist() == [0.0, 0.0, 0.0]
     assert np.isnan(empty.interpolate(np.zeros((2, 1)), np.zeros(0))[0])
     assert np.isnan(empty.surface_elevation(0.0, 0.0, 1.0)[0])
+
+
+def _bed_and_film(rows, nx=40, wall_layers=4, wall_height=0):
+    """A film of ``rows`` lattice rows on a bed (walls at z < 0), and optionally a vertical wall
+    of ``wall_height`` rows standing at x < 0 (2D, spacing DX)."""
+    film, _ = lattice(2, (nx, rows)) if rows else (np.zeros((2, 0)), None)
+    bed, _ = lattice(2, (nx + 2 * wall_layers, wall_layers))
+    bed += np.array([[-wall_layers * DX], [-wall_layers * DX]])
+    walls = [bed]
+    if wall_height:
+        side, _ = lattice(2, (wall_layers, wall_height))
+        side += np.array([[-wall_layers * DX], [0.0]])
+        walls.append(side)
+    walls = np.hstack(walls)
+    return film, walls
+
+
+@pytest.mark.parametrize("rows", [1, 2, 3, 20])
+def test_surface_with_walls_sees_a_film_on_the_bed(rows):
+    """With the walls counted as solid (the open-space fraction), a film one particle thick on the
+    bed reads its thickness; without them it is not seen (phi < 0.5); far from the bed the two
+    agree."""
+    film, walls = _bed_and_film(rows)
+    h = H_OVER_DX * DX
+    vol = np.full(film.shape[1], DX**2)
+    xs = np.linspace(15 * DX, 25 * DX, 3)
+    plain = Interpolator(film, vol, "wendland_c2", h).surface_elevation(xs, -2 * DX, 0.5)
+    solid = Interpolator(film, vol, "wendland_c2", h,
+                         walls=(walls, np.full(walls.shape[1], DX**2))).surface_elevation(
+                             xs, -2 * DX, 0.5)
+    thickness = rows * DX
+    # psi = phi_f / (1 - phi_w) is below 0.5 at the top of a thin film, where the bed still
+    # reaches (phi_f + phi_w = 0.5 there): a one-row film reads ~0.8 DX
+    assert np.abs(solid - thickness).max() < (0.25 if rows == 1 else 0.1) * DX, solid / DX
+    if rows == 1:
+        assert np.all(np.isnan(plain))  # a single row never reaches phi = 0.5
+    if rows == 20:
+        np.testing.assert_allclose(solid, plain, atol=1e-9)
+
+
+def test_surface_with_walls_dry_bed_and_beside_a_wall():
+    h = H_OVER_DX * DX
+    _, walls = _bed_and_film(0)
+    wall_vol = np.full(walls.shape[1], DX**2)
+    blob, _ = lattice(2, (3, 3))
+    blob += np.array([[0.3], [0.2]])  # water elsewhere: the bed under the line is dry
+    dry = Interpolator(blob, np.full(blob.shape[1], DX**2), "wendland_c2", h,
+                       walls=(walls, wall_vol)).surface_elevation(np.array([0.1]), -2 * DX, 0.5)
+    assert np.isnan(dry[0])
+    # water 10 rows deep against a vertical wall 30 rows high: the line DX/2 from the wall
+    film, walls = _bed_and_film(10, wall_height=30)
+    vol = np.full(film.shape[1], DX**2)
+    line = np.array([0.5 * DX])
+    solid = Interpolator(film, vol, "wendland_c2", h,
+                         walls=(walls, np.full(walls.shape[1], DX**2))).surface_elevation(
+                             line, -2 * DX, 0.5)
+    plain = Interpolator(film, vol, "wendland_c2", h).surface_elevation(line, -2 * DX, 0.5)
+    assert abs(solid[0] - 10 * DX) < 0.1 * DX
+    assert abs(plain[0] - 10 * DX) > abs(solid[0] - 10 * DX)  # the wall's missing volume biases phi

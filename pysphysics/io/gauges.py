@@ -2,6 +2,7 @@
 
 - ``gauges/surface.csv``: free-surface height z (m) on vertical lines at the given x (and y in
   3D), from an SPH interpolation of the fluid (the 0.5 level of the kernel-summed fluid fraction,
+  or by default of the open-space fraction that also counts the walls near the line as solid,
   :meth:`pysphysics.interpolation.Interpolator.surface_elevation`), not from the highest particle.
 - ``gauges/probes.csv``: velocity components (m/s) and pressure (Pa) at given points, Shepard
   interpolated from the fluid particles (NaN where there is no fluid).
@@ -66,7 +67,8 @@ class GaugeRecorder:
     """Observer sampling surface gauges and point probes every ``interval`` seconds."""
 
     def __init__(self, run_dir: Path, *, kernel: str, h: float, dim: int, interval: float,
-                 surface_points, probe_points, z_range, still_level: float, restart_time=None):
+                 surface_points, probe_points, z_range, still_level: float, restart_time=None,
+                 surface_walls: bool = True):
         self.dir = Path(run_dir) / "gauges"
         self.dir.mkdir(parents=True, exist_ok=True)
         self.kernel, self.h, self.dim = kernel, h, dim
@@ -74,6 +76,7 @@ class GaugeRecorder:
         self.surface_points = np.asarray(surface_points, dtype=float).reshape(dim - 1, -1)
         self.probe_points = np.asarray(probe_points, dtype=float).reshape(dim, -1)
         self.z_range = z_range
+        self.surface_walls = surface_walls
         self.files = []
         self._surface = self._probes = None
         line_axes = "xy" if dim == 3 else "x"
@@ -81,9 +84,12 @@ class GaugeRecorder:
         if self.surface_points.shape[1]:
             names = ["time [s]"] + [f"z_surface [m] at {_coord_text(p, line_axes)}"
                                     for p in self.surface_points.T]
+            how = ("the 0.5 level of the open-space fraction phi_f / (1 - phi_w) (phi_f, phi_w: "
+                   "sum_j (m_j / rho_j) W(x - x_j, h) over the fluid, the wall particles)"
+                   if surface_walls else "the 0.5 level of the SPH fluid fraction "
+                   "sum_j (m_j / rho_j) W(x - x_j, h) of the fluid particles")
             self._surface = self._open(SURFACE_FILE, names, [
-                "free-surface height z (m above z = 0) on vertical lines: the 0.5 level of the SPH "
-                "fluid fraction sum_j (m_j / rho_j) W(x - x_j, h) of the fluid particles",
+                "free-surface height z (m above z = 0) on vertical lines: " + how,
                 f"still-water level z = {still_level:.6g} m; NaN: no water on the line",
                 "gauges at " + "; ".join(_coord_text(p, line_axes) for p in self.surface_points.T)],
                 restart_time)
@@ -126,7 +132,9 @@ class GaugeRecorder:
         p = sim.particles
         nf = p.n_fluid
         pos = p.pos[:, :nf]
-        interp = Interpolator(pos, p.mass[:nf] / p.rho[:nf], self.kernel, self.h, self.dim)
+        vol = p.mass[:nf] / p.rho[:nf]
+        walls = self._walls_near_lines(p) if self.surface_walls and self._surface else None
+        interp = Interpolator(pos, vol, self.kernel, self.h, self.dim, walls=walls)
         t = f"{sim.time:.9g}"
         if self._surface is not None:
             z = interp.surface_elevation(self.surface_points[0] if self.dim == 2
@@ -137,6 +145,19 @@ class GaugeRecorder:
             fields = np.vstack([p.vel[:, :nf], sim.pressure[None, :nf]])
             vals = np.asarray(interp.interpolate(self.probe_points, fields))  # (dim + 1, m)
             self._probes.write(t + "," + ",".join(f"{v:.7g}" for v in vals.T.ravel()) + "\n")
+
+    def _walls_near_lines(self, p):
+        """(positions, volumes) of the wall particles within one support of a surface line,
+        horizontally: the only ones the surface search can see."""
+        from ..kernels import support_radius
+
+        support = support_radius(self.kernel) * self.h
+        wall = p.pos[:, p.n_fluid:]
+        near = np.zeros(wall.shape[1], dtype=bool)
+        for line in self.surface_points.T:
+            near |= np.all(np.abs(wall[:-1] - line[:, None]) < support, axis=0)
+        idx = p.n_fluid + np.flatnonzero(near)
+        return p.pos[:, idx], p.mass[idx] / p.rho[idx]
 
     def on_step(self, sim, info):
         if sim.time >= self.next_time - 1e-9 * self.interval:

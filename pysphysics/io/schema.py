@@ -996,6 +996,10 @@ SCHEMA = section(
             "lines); [] = none"),
         key("surface_y", FloatVector(), (), "m", "y of the free-surface gauges, one per surface_x; "
             "3D only", only_3d=True),
+        key("surface_walls", bool, True, doc="find the surface from the fraction of the space not "
+            "taken by walls that holds water (sees a film one particle thick on the bed, unbiased "
+            "beside walls); false: from the fluid fraction alone, which misses films thinner than "
+            "about 1.5 dx"),
         key("probe_x", FloatVector(), (), "m", "x of the point probes of velocity and pressure; [] = "
             "none"),
         key("probe_y", FloatVector(), (), "m", "y of the point probes, one per probe_x; 3D only",
