@@ -117,36 +117,17 @@ def _outside(p, box_lo, box_hi, dim):
 
 
 @njit(**SERIAL)
-def _fraction_at(kernel_id, dim, pos, vol, start, ncell, reach, origin, inv_cell, box_lo, box_hi,
-                 p, inv_h, alpha, q2max):
-    """phi(p) = sum_j V_j W(|p - x_j| / h) over the cell rows around p."""
-    if _outside(p, box_lo, box_hi, dim):
-        return 0.0
-    c = _point_cell(p, origin, inv_cell, ncell, dim)
-    nrows = (2 * reach + 1) ** (dim - 1)
-    s0 = 0.0
-    for row in range(nrows):
-        j0, j1 = row_range(c, row, ncell, dim, start, reach)
-        for j in range(np.uint64(j0), np.uint64(j1)):
-            r2 = 0.0
-            for d in range(dim):
-                dd = (pos[d, j] - p[d]) * inv_h
-                r2 += dd * dd
-            if r2 < q2max:
-                s0 += vol[j] * kernel_value(kernel_id, np.sqrt(r2), alpha)
-    return s0
-
-
-@njit(**SERIAL)
-def _open_fraction_at(kernel_id, dim, pos, vol, wet, start, ncell, reach, origin, inv_cell,
+def _surface_fraction(kernel_id, dim, pos, vol, wet, start, ncell, reach, origin, inv_cell,
                       box_lo, box_hi, p, inv_h, alpha, q2max):
-    """psi(p) = phi_f / (1 - phi_w): the part of the space not taken by walls that holds water
-    (``wet[j]`` = 1 for fluid, 0 for wall particles); 0 where the walls fill more than
-    SOLID_FRACTION."""
+    """The fraction the surface search uses at ``p``: phi = sum_j V_j W(|p - x_j| / h) when
+    ``wet`` is empty; else the open-space fraction psi = phi_f / (1 - phi_w), the part of the space
+    not taken by walls that holds water (``wet[j]`` = 1 for fluid, 0 for wall particles), 0 where
+    the walls fill more than SOLID_FRACTION."""
     if _outside(p, box_lo, box_hi, dim):
         return 0.0
     c = _point_cell(p, origin, inv_cell, ncell, dim)
     nrows = (2 * reach + 1) ** (dim - 1)
+    all_wet = wet.size == 0
     fluid = 0.0
     solid = 0.0
     for row in range(nrows):
@@ -158,24 +139,15 @@ def _open_fraction_at(kernel_id, dim, pos, vol, wet, start, ncell, reach, origin
                 r2 += dd * dd
             if r2 < q2max:
                 w = vol[j] * kernel_value(kernel_id, np.sqrt(r2), alpha)
-                if wet[j] > 0.0:
+                if all_wet or wet[j] > 0.0:
                     fluid += w
                 else:
                     solid += w
+    if all_wet:
+        return fluid
     if solid > SOLID_FRACTION:
         return 0.0
     return fluid / (1.0 - solid)
-
-
-@njit(**SERIAL)
-def _surface_fraction(kernel_id, dim, pos, vol, wet, start, ncell, reach, origin, inv_cell,
-                      box_lo, box_hi, p, inv_h, alpha, q2max):
-    """The fraction the surface search uses: phi, or psi when wall particles are given."""
-    if wet.size == 0:
-        return _fraction_at(kernel_id, dim, pos, vol, start, ncell, reach, origin, inv_cell,
-                            box_lo, box_hi, p, inv_h, alpha, q2max)
-    return _open_fraction_at(kernel_id, dim, pos, vol, wet, start, ncell, reach, origin, inv_cell,
-                             box_lo, box_hi, p, inv_h, alpha, q2max)
 
 
 @njit(**INLINE)
@@ -336,7 +308,7 @@ def interpolate_points(kernel_id, dim, pos, vol, fields, start, ncell, reach, or
 def surface_lines(kernel_id, dim, pos, vol, wet, start, ncell, reach, origin, inv_cell, box_lo,
                   box_hi, lines, z_min, z_max, nsteps, level, inv_h, alpha, q2max, elevation, found):
     """Highest z in [z_min, z_max] where phi (psi when ``wet`` is not empty, see
-    :func:`_open_fraction_at`) crosses ``level`` on each vertical line.
+    :func:`_surface_fraction`) crosses ``level`` on each vertical line.
 
     Line g is at horizontal coordinates ``lines[:, g]``; it is sampled at ``nsteps + 1`` levels
     from z_max down to z_min. The first sample with phi >= level below one with phi < level
