@@ -23,8 +23,8 @@ What is measured, and how:
   particle-steps/s; neighbour evaluations/s, COUNTED (the in-support pairs the pair loop
   evaluates, from ``pysphysics.scheme.count_neighbours`` as in ``bench_interactions.py``, times
   the integrator's rate evaluations per step); the same per thread; ns per particle-step; the
-  split of a step from ``sim.timings`` (sort, rates = pressure + pair loop, rest = integration +
-  guards + snapshot); the cost per particle-step relative to the smallest size of the same case,
+  split of a step from ``sim.timings`` (sort, rates = pressure + pair loop, the pair loop
+  alone, boundaries = moving walls + damping zone, rest = integration + guards + snapshot); the cost per particle-step relative to the smallest size of the same case,
   precision and thread count (issue target: within +-25 % from 10k to 640k).
 * Output: the time to write one VTU frame of the state with the runner's output observer
   (``pysphysics.runner.ParticleOutput``) into a temporary directory, in ms and in steps.
@@ -95,7 +95,7 @@ COLUMNS = [
     "case", "dim", "dx", "n", "n_fluid", "precision", "threads", "steps", "evaluations_per_step",
     "pairs", "neighbours_per_particle", "neighbours_per_fluid_particle",
     "particle_steps_per_s", "neighbour_evals_per_s", "evals_per_thread_s", "ns_per_particle_step",
-    "cost_vs_smallest", "step_ms", "sort_pct", "rates_pct", "rest_pct", "vtu_ms", "vtu_in_steps",
+    "cost_vs_smallest", "step_ms", "sort_pct", "rates_pct", "pair_loop_pct", "boundaries_pct", "rest_pct", "vtu_ms", "vtu_in_steps",
     "bytes_per_particle", "bytes_particles", "bytes_simulation", "bytes_cells", "bytes_scheme",
     "bytes_integrator", "rss_bytes_per_particle", "rss_bytes_per_particle_with_output",
     "load_before", "load_after",
@@ -292,14 +292,15 @@ def rows_for(name, dim, dx, precision, spec, res) -> list[dict]:
     for t in spec["threads"]:
         el, split = res["elapsed"][t], res["split"][t]
         step = split["step"] or float("nan")
-        rest = step - split["sort"] - split["rates"]
+        rest = step - split["sort"] - split["rates"] - split["boundaries"]
         rows.append(dict(
             common, threads=t, particle_steps_per_s=n * steps / el,
             neighbour_evals_per_s=evals * res["pairs"] * steps / el,
             evals_per_thread_s=evals * res["pairs"] * steps / el / t,
             ns_per_particle_step=1e9 * el / (n * steps), step_ms=1e3 * el / steps,
             sort_pct=100 * split["sort"] / step, rates_pct=100 * split["rates"] / step,
-            rest_pct=100 * rest / step, vtu_in_steps=res["vtu_s"] / (el / steps)))
+            pair_loop_pct=100 * split["pair_loop"] / step,
+            boundaries_pct=100 * split["boundaries"] / step, rest_pct=100 * rest / step, vtu_in_steps=res["vtu_s"] / (el / steps)))
     return rows
 
 
@@ -408,7 +409,8 @@ def startup_rows() -> list[dict]:
 def print_table(rows):
     head = (f"{'case':<12}{'dim':>4}{'N':>9}{'prec':>8}{'thr':>4}{'steps':>6}{'p-steps/s':>11}"
             f"{'evals/s':>10}{'/thread':>10}{'ns/p-step':>10}{'vs min N':>9}{'step ms':>9}"
-            f"{'sort%':>6}{'rates%':>7}{'rest%':>6}{'vtu ms':>8}{'vtu/step':>9}")
+            f"{'sort%':>6}{'rates%':>7}{'loop%':>6}{'bnd%':>5}{'rest%':>6}{'vtu ms':>8}"
+            f"{'vtu/step':>9}")
     print(head)
     print("-" * len(head))
     for r in rows:
@@ -417,10 +419,12 @@ def print_table(rows):
               f"{r['neighbour_evals_per_s']:>10.2e}"
               f"{r['evals_per_thread_s']:>10.2e}{r['ns_per_particle_step']:>10.0f}"
               f"{r['cost_vs_smallest']:>9.2f}{r['step_ms']:>9.1f}{r['sort_pct']:>6.1f}"
-              f"{r['rates_pct']:>7.1f}{r['rest_pct']:>6.1f}{r['vtu_ms']:>8.1f}"
+              f"{r['rates_pct']:>7.1f}{r['pair_loop_pct']:>6.1f}{r['boundaries_pct']:>5.1f}"
+              f"{r['rest_pct']:>6.1f}{r['vtu_ms']:>8.1f}"
               f"{r['vtu_in_steps']:>9.2f}")
     print("evals = counted in-support pairs x rate evaluations per step; vs min N = cost per "
-          f"particle-step over the smallest N's (target within +-{FLATNESS_TARGET:.0%}); rest = "
+          f"particle-step over the smallest N's (target within +-{FLATNESS_TARGET:.0%}); rates = "
+          "pressure + pair loop (loop: the pair loop alone); bnd = moving walls + damping; rest = "
           "integration + guards + snapshot; vtu = one frame by the runner's output observer")
     flat = {}
     for r in rows:

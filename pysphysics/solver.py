@@ -61,7 +61,10 @@ class Simulation:
     damping: object = None  # DampingZone: velocity relaxation near the end of a wave tank
     time: float = 0.0
     step_count: int = 0
-    timings: dict = field(default_factory=lambda: {"sort": 0.0, "rates": 0.0, "step": 0.0})
+    #: seconds spent so far: "sort" (cell lists), "rates" (pressure + pair loop), "pair_loop" (the
+    #: pair loop alone, part of "rates"), "boundaries" (moving walls, damping zone), "step" (all)
+    timings: dict = field(default_factory=lambda: {"sort": 0.0, "rates": 0.0, "pair_loop": 0.0,
+                                                   "boundaries": 0.0, "step": 0.0})
 
     def __post_init__(self):
         self.gravity = np.asarray(self.gravity, dtype=np.float64)
@@ -102,7 +105,9 @@ class Simulation:
         """Place the moving boundary particles at time ``t`` (the integrators call this at each
         sub-step time, so the rates at n+1/2 see the paddle where it is at n+1/2)."""
         if self.motions is not None:
+            t0 = _time.perf_counter()
             self.motions.apply(self.particles, t)
+            self.timings["boundaries"] += _time.perf_counter() - t0
 
     def update_pressure(self):
         update_pressure_terms(self.particles.rho, self.rho0, self.tait_b, self.gamma, self.c0,
@@ -111,9 +116,12 @@ class Simulation:
     def evaluate_rates(self):
         t0 = _time.perf_counter()
         self.update_pressure()
+        t1 = _time.perf_counter()
         self.scheme.rates(self.particles, self.cells, self.p_over_rho2, self.sound, self.drho,
                           self.acc, self.visc_max, self.gravity)
-        self.timings["rates"] += _time.perf_counter() - t0
+        t2 = _time.perf_counter()
+        self.timings["pair_loop"] += t2 - t1
+        self.timings["rates"] += t2 - t0
 
     def choose_dt(self) -> float:
         """The time step from the rates just evaluated, shortened to end at the next target time."""
@@ -163,7 +171,9 @@ class Simulation:
             self._dt_cap = 0.5 * remaining
         dt = self.integrator.step(self)
         if self.damping is not None:
+            t1 = _time.perf_counter()
             self.damping.apply(self.particles, dt)
+            self.timings["boundaries"] += _time.perf_counter() - t1
         self.scheme.filter_density(self.particles, self.cells, self.step_count + 1)
         self._last_dt = dt
         self.time = until if dt == remaining else self.time + dt

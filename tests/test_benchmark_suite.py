@@ -75,8 +75,10 @@ def test_counted_neighbours_are_plausible(quick):
 
 def test_step_split_and_output(quick):
     for r in read(quick[0] / "suite.csv"):
-        parts = [float(r[k]) for k in ("sort_pct", "rates_pct", "rest_pct")]
+        parts = [float(r[k]) for k in ("sort_pct", "rates_pct", "boundaries_pct", "rest_pct")]
         assert all(p >= 0 for p in parts) and sum(parts) == pytest.approx(100.0)
+        assert 0 < float(r["pair_loop_pct"]) <= float(r["rates_pct"])
+        assert float(r["boundaries_pct"]) == 0.0  # dam breaks: no moving walls, no damping
         assert float(r["vtu_ms"]) > 0 and float(r["step_ms"]) > 0
         assert float(r["particle_steps_per_s"]) * float(r["ns_per_particle_step"]) == \
             pytest.approx(1e9)
