@@ -7,8 +7,9 @@ are measured by zero up-crossing: the first 4 complete waves starting one period
 ramped wave train reaches it (the ramp's end travels at the group velocity). The mean height over the gauges
 is compared with the Biesel target H, and the mean period with the paddle's.
 
-Run it with ``python -m pysphysics.post.validate_waves --paddle piston --kh 1.0`` (or the slow
-test ``tests/test_validation_waves.py``); results and a figure go to the run directory.
+Run it with ``python -m pysphysics.post.validate_waves --paddle piston --kh 1.0 [--documented]``
+(``--documented``: the depth and settings of docs/waves.md, ``DOCUMENTED_RUNS``) or the slow test
+``tests/test_validation_waves.py``; results and a figure go to the run directory.
 """
 
 from __future__ import annotations
@@ -24,6 +25,12 @@ from ..io.gauges import SURFACE_FILE, read_gauges
 from .wave_analysis import zero_upcrossing_waves
 
 MEASURE_PERIODS = 4
+
+#: The runs of docs/waves.md, by kh: particles per depth and extra case overrides. kh = 1 and 0.5
+#: ran with Verlet in float32 (2.1x faster than symplectic in float64 on the flume); kh = 0.5 at
+#: 30 particles per depth (0.42x the cost of 40: its flume is 4 wavelengths of 12.6 h).
+FAST = ("time.integrator=verlet", "physics.precision=float32")
+DOCUMENTED_RUNS = {2.0: (40, ()), 1.0: (40, FAST), 0.5: (30, FAST)}
 
 
 def validation_overrides(paddle: str, kh: float, dx: float = 0.005, depth_particles: int = 40,
@@ -149,9 +156,15 @@ def main(argv=None):
     ap.add_argument("--out", default="runs/validation_waves")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="extra case override, e.g. --set time.integrator=verlet")
+    ap.add_argument("--documented", action="store_true",
+                    help="the depth and overrides of docs/waves.md for this kh (2, 1 or 0.5)")
     a = ap.parse_args(argv)
-    r = run_validation(a.paddle, a.kh, a.out, a.threads, a.dx, a.depth_particles,
-                       extra_overrides=a.set)
+    depth, extra = a.depth_particles, list(a.set)
+    if a.documented:
+        if a.kh not in DOCUMENTED_RUNS:
+            ap.error(f"--documented: docs/waves.md has kh = {sorted(DOCUMENTED_RUNS)}, not {a.kh:g}")
+        depth, extra = DOCUMENTED_RUNS[a.kh][0], list(DOCUMENTED_RUNS[a.kh][1]) + extra
+    r = run_validation(a.paddle, a.kh, a.out, a.threads, a.dx, depth, extra_overrides=extra)
     print(json.dumps({k: v for k, v in r.items() if k != "gauges"}, indent=2, default=float))
 
 
