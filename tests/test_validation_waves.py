@@ -14,9 +14,16 @@ import pytest
 from pysphysics.post.validate_waves import DOCUMENTED_RUNS, run_validation
 
 
+# Measured 1.159 (docs/waves.md): at 10 particles per height and 30 per depth, H/h = 0.33 and the
+# wave is far outside first-order theory (a2/a1 = 0.59); the heights grow along the flume.
+FLAP_KH05 = pytest.mark.xfail(strict=True, reason="kh = 0.5 flap: H/H_target 1.159, a first-order "
+                              "flap at a2/a1 = 0.59 radiates a free second harmonic")
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("kh", [2.0, 1.0, 0.5])
-@pytest.mark.parametrize("paddle", ["piston", "flap"])
+@pytest.mark.parametrize("paddle,kh", [("piston", 2.0), ("flap", 2.0), ("piston", 1.0),
+                                       ("flap", 1.0), ("piston", 0.5),
+                                       pytest.param("flap", 0.5, marks=FLAP_KH05)])
 def test_regular_waves_match_linear_wavemaker_theory(tmp_path, paddle, kh):
     depth_particles, overrides = DOCUMENTED_RUNS[kh]
     r = run_validation(paddle, kh, out_root=tmp_path, depth_particles=depth_particles,
