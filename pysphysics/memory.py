@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-FLOAT32_BYTES = 4
 
 
 def add_arrays(x, seen: dict, depth: int = 0) -> dict:
@@ -31,16 +30,14 @@ def add_arrays(x, seen: dict, depth: int = 0) -> dict:
 def run_bytes(simulation) -> int:
     """Bytes of the arrays a run holds once it is stepping: those held now by the particles, the
     simulation, its cell list and integrator, plus what the first step allocates: the last-good
-    snapshot (a copy of the particle state) and, for a float32 pair loop, its float32 copies of
-    the inputs and rates. Transient buffers of the cell sort and of output are not included."""
+    snapshot (a copy of the particle state) and the scheme's work arrays
+    (:meth:`pysphysics.scheme.Scheme.work_bytes`). Transient buffers of the cell sort and of output
+    are not included."""
     sim, p = simulation, simulation.particles
     seen = {}
     for part in (p.state_arrays(), sim, sim.cells, sim.integrator):
         add_arrays(part, seen)
-    total = sum(seen.values())
+    total = sum(seen.values()) + sim.scheme.work_bytes(p.n, p.n_fluid, p.dim)
     if sim.last_good is None:
         total += sum(a.nbytes for a in p.state_arrays().values())
-    if getattr(sim.scheme, "precision", "float64") == "float32" and not sim.scheme._work:
-        # vel, rho, mass, p/rho^2, c in; d rho/dt, acceleration, viscous maximum out
-        total += FLOAT32_BYTES * p.n * (2 * p.dim + 6)
     return total

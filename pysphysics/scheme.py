@@ -157,6 +157,18 @@ class Scheme:
             a = self._work[name] = np.zeros(shape, dtype)
         return a
 
+    def work_bytes(self, n: int, n_fluid: int, dim: int) -> int:
+        """Bytes of the work arrays the rates and the filter hold for ``n`` particles (what
+        ``_work`` holds once they have run): the SPS stress, the filtered density and, for a
+        float32 loop, the float32 copies of the inputs and rates."""
+        sps = 6 * n if self.viscosity == "laminar_sps" else 0
+        total = 8 * sps + (8 * n_fluid if self.density_filter != "none" else 0)
+        if self.precision == "float32":
+            # vel, rho, mass, p/rho^2, c, SPS stress (or its placeholder), gravity in;
+            # d rho/dt, acceleration, viscous maximum out
+            total += 4 * ((2 * dim + 6) * n + (sps or _NO_SPS.size) + dim)
+        return total
+
     def filter_density(self, particles, cells, step: int) -> bool:
         """Apply the density filter if this step is one of its steps; True if it ran."""
         if self.density_filter == "none" or step % self.filter_every:

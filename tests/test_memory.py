@@ -7,8 +7,10 @@ from pysphysics.memory import add_arrays, run_bytes
 from pysphysics.runner import build
 
 
-@pytest.mark.parametrize("overrides", [[], ["physics.precision=float32"],
-                                       ["time.integrator=leapfrog"]])
+@pytest.mark.parametrize("overrides", [
+    [], ["physics.precision=float32"], ["time.integrator=leapfrog"],
+    ["physics.viscosity=laminar_sps", "physics.precision=float32"],
+    ["physics.density_filter=shepard", "physics.shepard.every=1"]])
 def test_reported_memory_is_what_the_stepping_run_holds(repo, overrides):
     setup = build(load_case(repo / "cases" / "dambreak_2d.toml", ["resolution.dx=0.05"] + overrides))
     sim = setup.simulation
