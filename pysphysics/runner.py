@@ -66,7 +66,7 @@ def _generator_arguments(case, dim, dx, layers, paddle_retreat=0.0):
 def wavemaker(case) -> tuple[object, dict]:
     """The paddle motion of a wave-tank case and the wave it aims at (linear theory)."""
     from .boundaries.motion import Flap, Piston, RegularSignal, TabulatedSignal
-    from .waves import (flap_angle_amplitude, madsen_second_harmonic, stroke_for_height,
+    from .waves import (flap_angle_amplitude, second_order_paddle, stroke_for_height,
                         transfer_function, wavenumber)
 
     wm, tank, g = case.wavemaker, case.wavetank, case.fluid.gravity
@@ -84,12 +84,17 @@ def wavemaker(case) -> tuple[object, dict]:
         stroke = wm.stroke if wm.stroke > 0 else float(
             stroke_for_height(wm.wave_height, wm.period, depth, wm.paddle, d, g))
         height = wm.wave_height if wm.wave_height > 0 else stroke * ratio
-        second = 0.0
+        second = 0j  # still-water-level X2 = Re{second e^(-2 i w t)}, m
         if wm.order == 2:
-            second = float(madsen_second_harmonic(height, wm.period, depth, g))
-        amplitude = (0.5 * stroke if wm.paddle == "piston"
-                     else float(flap_angle_amplitude(stroke, depth, d)))
-        signal = RegularSignal(amplitude, wm.period, wm.ramp_periods * wm.period, second)
+            second = second_order_paddle(height, wm.period, depth, wm.paddle, d, g).x2
+        if wm.paddle == "piston":
+            amplitude, second_angle = 0.5 * stroke, second
+        else:  # a flap turns by X / (h + d); the O(theta^3) of tan is third order
+            amplitude = float(flap_angle_amplitude(stroke, depth, d))
+            second_angle = second / (depth + d)
+        signal = RegularSignal(amplitude, wm.period, wm.ramp_periods * wm.period,
+                               second_angle.imag, second_angle.real)
+        second = abs(second)
         info.update(period=wm.period, kh=kh, wavelength=2 * math.pi / k, stroke=stroke,
                     target_height=height, transfer_function=ratio, second_order_amplitude=second,
                     amplitude=amplitude)

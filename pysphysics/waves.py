@@ -24,6 +24,7 @@ SI units throughout: m, s, rad, m/s^2.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -34,9 +35,9 @@ PADDLES = ("piston", "flap")
 # Breaking and validity limits used by wave_warnings (see its docstring for sources).
 MICHE_COEFFICIENT = 0.142  # H/L <= 0.142 tanh(kh)
 DEPTH_BREAKING_RATIO = 0.78  # H/h <= 0.78 (McCowan 1894)
-URSELL_LIMIT = 8.0 * math.pi ** 2 / 3.0  # H L^2 / h^3 below which Stokes-2 / Madsen hold (~26.3)
+URSELL_LIMIT = 8.0 * math.pi ** 2 / 3.0  # H L^2 / h^3 below which Stokes-2 holds (~26.3)
 LINEAR_HARMONIC_RATIO = 0.10  # a2/a1 above which first-order theory is called non-linear
-MADSEN_KH_LIMIT = 0.6  # kh above which Madsen's X2 is > 10 % off the full 2nd-order theory
+MADSEN_KH_LIMIT = 0.6  # kh above which Madsen's long-wave X2 is > 10 % off the full theory
 
 
 # --------------------------------------------------------------------------------------------------
@@ -228,8 +229,8 @@ def madsen_second_harmonic(height, period, depth, g: float = G):
       Eng. 23, 47) both give 32 h X2 / H^2 = 3/(kh)^3 - 2/kh + O(kh) as kh -> 0: Madsen is right in
       the long-wave limit, including the -2/m1 term. The relative difference is 0.1 % at kh = 0.2,
       0.5 % at 0.3, 5 % at 0.5, 12 % at 0.6, 53 % at 0.8, a factor 3.6 at kh = 1; this X2 changes sign
-      near kh = 1.15 while the full theory's does not. Use it for kh below about 0.5-0.6
-      (``wave_warnings(order=2)`` says so beyond 0.6).
+      near kh = 1.15 while the full theory's does not. That is why ``wavemaker.order = 2`` uses
+      the full theory (second_order_paddle); this function is kept as its long-wave check.
     * Deep water: X2 -> -H^2 / (32 h), and X2 / (S/2) -> -H / (8 h) -> 0.
     """
     height = _positive("height", height)
@@ -239,6 +240,115 @@ def madsen_second_harmonic(height, period, depth, g: float = G):
     csch = _csch(kh)
     bound = 3.0 * csch * csch / np.tanh(kh)  # 3 cosh / sinh^3 without overflow
     return _out(height ** 2 / (32.0 * depth) * (bound - 2.0 / m1))
+
+
+def _evanescent_kh(nu, n_modes: int) -> np.ndarray:
+    """kappa_n h in ((n - 1/2) pi, n pi), n = 1..n_modes, solving kappa h tan(kappa h) = -nu
+    (nu = omega^2 h / g): the evanescent modes cos(kappa (h + z)) exp(-kappa x). Bisection."""
+    n = np.arange(1, n_modes + 1)
+    lo, hi = (n - 0.5) * np.pi + 1e-12, n * np.pi
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        below = mid * np.tan(mid) + nu < 0
+        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+    return 0.5 * (lo + hi)
+
+
+def _profile_moments(p, depth: float, hinge_depth: float):
+    """INT_0^h s(z) cosh(p u) du with u = h + z, for the paddle profile s = (u + d)/(h + d) of a
+    flap hinged d below the bed (d = inf: a piston, s = 1). Complex p, vectorised."""
+    h = depth
+    p = np.asarray(p, dtype=complex)
+    sinh_term = np.sinh(p * h) / p
+    if math.isinf(hinge_depth):
+        return sinh_term
+    return sinh_term - (np.cosh(p * h) - 1.0) / (p * p * (h + hinge_depth))
+
+
+@dataclass(frozen=True)
+class SecondOrderPaddle:
+    """Full second-order (superharmonic) solution of a piston or flap making regular waves.
+
+    ``x2``: the complex amplitude of the still-water-level paddle correction that cancels the free
+    second harmonic, X2(t) = Re{x2 exp(-2 i w t)} = x2.imag sin(2 w t) + x2.real cos(2 w t);
+    ``free_elevation(x)``: the complex amplitude of the free 2w wave that a correction x radiates
+    (x = 0: the spurious wave of a first-order paddle). The remaining fields are for checks.
+    """
+
+    x2: complex
+    free_elevation: object
+    wavenumbers: np.ndarray  # k_0 = k, then k_j = i kappa_j
+    coefficients: np.ndarray  # phi1 = Re{sum c_j cosh(k_j (h+z)) e^{i k_j x} e^{-i w t}}
+    bound: np.ndarray  # B_jl of phi2's bound part B_jl cosh(K (h+z)) e^{i K x}, K = k_j + k_l
+
+
+def second_order_paddle(height, period, depth, paddle: str, hinge_depth: float = 0.0,
+                        g: float = G, n_modes: int = 400) -> SecondOrderPaddle:
+    """Second-order wavemaker theory for regular waves (Schaffer 1996, Ocean Eng. 23, 47).
+
+    The paddle x = X(t) s(z), s = 1 (piston) or (h + d + z)/(h + d) (flap hinged d below the bed),
+    X = X1 + X2 with X1 = (S/2) sin(w t), S = H / (H/S). Complex amplitudes q = Re{Q e^{-i w t}}:
+    * first order, phi1 = sum_j c_j cosh(k_j (h+z)) e^{i k_j x} over the progressive mode k_0 = k and
+      n_modes evanescent ones k_j = i kappa_j; c_j from phi1_x(0, z) = X1_t s(z) projected on the
+      orthogonal depth eigenfunctions;
+    * second order, the free-surface condition g phi2_z + phi2_tt = -d/dt |grad phi1|^2
+      + (1/g) phi1_t d/dz (g phi1_z + phi1_tt) at z = 0 is forced by every pair of first-order modes
+      (j, l); each has the bound solution B_jl cosh(K (h+z)) e^{iKx}, K = k_j + k_l;
+    * the paddle condition, Taylor-expanded to x = 0 from the exact u = X_t + w X_z on x = X(z, t),
+      phi2_x(0, z) = X2_t s - X1 s phi1_xx + X1 s' phi1_z (no free-surface term: phi1 meets the paddle
+      at z = 0 already), projected on the free 2w progressive eigenfunction cosh(q0 (h+z)), gives
+      the free wave; x2 is the correction that makes it vanish.
+    Valid at any kh below the Ursell limit (see wave_warnings); Madsen's (1971) X2 is its long-wave
+    limit for a piston (see madsen_second_harmonic). The truncation error falls as 1/n_modes; with
+    400 modes it is 3e-5 (piston) and 3e-4 (flap) of X2 at kh = 0.5, 3e-3 at kh = 1.5 and 8e-3 at
+    kh = 3, where X2 itself is only about H/(8h) of X1.
+    """
+    if paddle not in PADDLES:
+        raise ValueError(f"unknown paddle {paddle!r}: expected one of {', '.join(PADDLES)}")
+    height = float(_positive("height", height))
+    h = float(_positive("depth", depth))
+    d = math.inf if paddle == "piston" else float(hinge_depth)
+    kh = float(wavenumber(period, h, g)) * h
+    omega = 2.0 * math.pi / period
+    stroke = height / float(transfer_function(kh, paddle, 0.0 if paddle == "piston" else d / h))
+    x1 = 0.5j * stroke
+    ks = np.concatenate([[kh / h + 0j], 1j * _evanescent_kh(omega ** 2 * h / g, n_modes) / h])
+    q0 = float(wavenumber(period / 2.0, h, g))
+    slope = 0.0 if math.isinf(d) else 1.0 / (h + d)
+
+    def norm(q):  # INT_0^h cosh^2(q u) du
+        return (np.sinh(2 * q * h) + 2 * q * h) / (4 * q)
+
+    def cosh_cosh(q):  # INT_0^h cosh(q u) cosh(q0 u) du
+        return 0.5 * (np.sinh((q + q0) * h) / (q + q0) + np.sinh((q - q0) * h) / (q - q0))
+
+    def sinh_cosh(q):  # INT_0^h sinh(q u) cosh(q0 u) du
+        return 0.5 * ((np.cosh((q + q0) * h) - 1) / (q + q0) + (np.cosh((q - q0) * h) - 1) / (q - q0))
+
+    def profile_cosh_cosh(q):  # INT_0^h s(u) cosh(q u) cosh(q0 u) du
+        return 0.5 * (_profile_moments(q + q0, h, d) + _profile_moments(q - q0, h, d))
+
+    c = -omega * x1 * _profile_moments(ks, h, d) / (ks * norm(ks))
+    ch, sh = np.cosh(ks * h), np.sinh(ks * h)
+    ax, az, a0, azz = 1j * ks * c * ch, ks * c * sh, c * ch, ks ** 2 * c * ch  # at z = 0
+    forcing = (1j * omega * (np.outer(ax, ax) + np.outer(az, az))
+               + np.outer(-1j * omega * a0, g * azz - omega ** 2 * az) / (2 * g))
+    kk = ks[:, None] + ks[None, :]
+    bound = forcing / (g * kk * np.sinh(kk * h) - 4 * omega ** 2 * np.cosh(kk * h))
+    # the 2w parts of -X1 s phi1_xx and X1 s' phi1_z (a product of two w amplitudes gives half
+    # their product), less the bound part's own phi2_x, all projected on cosh(q0 u)
+    paddle_terms = 0.5 * x1 * (np.sum(ks ** 2 * c * profile_cosh_cosh(ks))
+                               + slope * np.sum(ks * c * sinh_cosh(ks)))
+    rest = paddle_terms - np.sum(1j * kk * bound * cosh_cosh(kk))
+    weight = complex(_profile_moments(q0, h, d))  # INT s cosh(q0 u) du, the projection of X2 s
+
+    def free_elevation(x2):
+        d0 = (-2j * omega * x2 * weight + rest) / (1j * q0 * norm(q0))
+        return complex(2j * omega / g * d0 * np.cosh(q0 * h))
+
+    return SecondOrderPaddle(x2=complex(rest / (2j * omega * weight)),
+                             free_elevation=free_elevation, wavenumbers=ks, coefficients=c,
+                             bound=bound)
 
 
 def ursell_number(height, period, depth, g: float = G):
@@ -262,9 +372,8 @@ def wave_warnings(height: float, period: float, depth: float, order: int = 1,
     * order = 2: Ursell number U = H L^2 / h^3 <= 8 pi^2 / 3 (about 26.3), the limit used for
       second-order Stokes waves and Madsen's piston correction (Altomare et al. 2017). In shallow
       water the Stokes harmonic ratio is a2/a1 = 3 U / (32 pi^2), so the limit is a2/a1 = 1/4,
-      where the second harmonic puts a hump in the trough.
-      Also kh <= 0.6: beyond it Madsen's long-wave X2 is more than 10 % off the full second-order
-      wavemaker theory (see madsen_second_harmonic) and leaves part of the spurious free wave.
+      where the second harmonic puts a hump in the trough. (The paddle signal itself is the full
+      second-order theory, second_order_paddle, valid at any kh.)
     * order = 1: Stokes' second harmonic a2/a1 = k a B2(kh) <= 0.1, i.e. first-order theory is in
       error by less than 10 % of the amplitude. This is U <~ 10.5 in shallow water and H/L <~ 0.064
       (45 % of the breaking steepness) in deep water, in line with the linear-theory region of
@@ -294,13 +403,8 @@ def wave_warnings(height: float, period: float, depth: float, order: int = 1,
         if ursell > URSELL_LIMIT:
             out.append(f"Ursell number U = H L^2/h^3 = {ursell:.3g} exceeds 8 pi^2/3 = "
                        f"{URSELL_LIMIT:.3g}, the limit of second-order Stokes theory and of "
-                       f"Madsen's second-order piston correction: the wave is too non-linear for "
-                       f"them; lower H or use a cnoidal or stream-function wave theory.")
-        if kh > MADSEN_KH_LIMIT:
-            out.append(f"relative depth kh = {kh:.3g} exceeds {MADSEN_KH_LIMIT}: Madsen's "
-                       f"second-order piston correction is a long-wave result, here more than 10 % "
-                       f"off the full second-order wavemaker theory, so part of the spurious free "
-                       f"second harmonic remains.")
+                       f"second-order wave generation: the wave is too non-linear for them; "
+                       f"lower H or use a cnoidal or stream-function wave theory.")
     else:
         ratio = k * 0.5 * height * float(stokes2_b2(kh))
         if ratio > LINEAR_HARMONIC_RATIO:
@@ -308,6 +412,5 @@ def wave_warnings(height: float, period: float, depth: float, order: int = 1,
                        f"{LINEAR_HARMONIC_RATIO} (kh = {kh:.3g}, Ursell number "
                        f"{height * length ** 2 / depth ** 3:.3g}): the wave is too non-linear for "
                        f"first-order theory and a first-order paddle will also radiate a spurious "
-                       f"free second harmonic; lower H"
-                       + (" or generate at order 2." if kh <= MADSEN_KH_LIMIT else "."))
+                       f"free second harmonic; lower H or generate at order 2.")
     return out

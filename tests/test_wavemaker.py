@@ -46,6 +46,15 @@ def test_second_order_piston_adds_the_second_harmonic():
     w = math.pi
     assert sig(t)[0] == pytest.approx(0.05 * math.sin(w * t) + 0.004 * math.sin(2 * w * t))
     assert sig.extent == pytest.approx((-0.054, 0.054))
+    # the in-quadrature part of the full theory, and the rate by finite differences
+    sig = RegularSignal(0.05, 2.0, 1.0, second_harmonic=0.004, second_harmonic_cos=-0.003)
+    for t in (0.4, 1.7):
+        r = 1.0 if t >= 1.0 else 0.5 * (1 - math.cos(math.pi * t))
+        assert sig(t)[0] == pytest.approx(r * (0.05 * math.sin(w * t) + 0.004 * math.sin(2 * w * t)
+                                               - 0.003 * math.cos(2 * w * t)))
+        d = 1e-6
+        assert sig(t)[1] == pytest.approx((sig(t + d)[0] - sig(t - d)[0]) / (2 * d), rel=1e-7)
+    assert sig.extent == pytest.approx((-0.055, 0.055))
 
 
 @pytest.mark.parametrize("hinge_depth", [0.0, 0.1])

@@ -272,67 +272,85 @@ def test_madsen_long_and_deep_water_limits():
     assert abs(x2 / half_stroke) < 1e-3
 
 
-def _evanescent_kh(nu, n_modes):
-    """kappa_n h in ((n - 1/2) pi, n pi) solving kappa h tan(kappa h) = -nu, by bisection."""
-    n = np.arange(1, n_modes + 1)
-    lo, hi = (n - 0.5) * np.pi + 1e-12, n * np.pi
-    for _ in range(80):
-        mid = 0.5 * (lo + hi)
-        below = mid * np.tan(mid) + nu < 0
-        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
-    return 0.5 * (lo + hi)
+def _full_second_order_piston(kh, depth=1.0, stroke=0.01):
+    """Full second-order theory of a piston (waves.second_order_paddle) for a given stroke:
+    ((X2s, X2c), free-wave function)."""
+    height = stroke * waves.transfer_function(kh, "piston")
+    sol = waves.second_order_paddle(height, waves.period_from_kh(kh, depth), depth, "piston")
+    return (sol.x2.imag, sol.x2.real), sol.free_elevation
 
 
-def _full_second_order_piston(kh, depth=1.0, stroke=0.01, n_modes=200):
-    """Full second-order superharmonic theory of a piston wavemaker (regular waves).
-
-    Complex amplitudes: q(t) = Re{Q e^{-i w t}}. First order, X1 = (S/2) sin wt (X1 = i S/2),
-    phi1 = Re{A e^{-iwt}}, A = sum_j c_j cosh(k_j (h+z)) e^{i k_j x} over the progressive mode k_0 = k
-    and the evanescent ones k_j = i kappa_j, with c_j from the paddle condition A_x(0, z) = -i w X1
-    projected on the (orthogonal) depth eigenfunctions. Second order, the free-surface condition
-    g phi2_z + phi2_tt = -d/dt |grad phi1|^2 + (1/g) phi1_t d/dz(g phi1_z + phi1_tt) at z = 0 is forced
-    by every pair (j, l); each pair has the bound solution B_jl cosh(K(h+z)) e^{iKx}, K = k_j + k_l.
-    The paddle condition phi2_x(0, z) = X2_t - X1 phi1_xx(0, z) (no free-surface term for a piston,
-    whose first-order flow matches the paddle at z = 0), projected on the free 2w progressive
-    eigenfunction cosh(q0 (h+z)), gives the free wave's amplitude; Schaffer (1996, Ocean Eng. 23, 47)
-    builds his transfer functions the same way. Returns (X2 making the free wave vanish as
-    X2s sin 2wt + X2c cos 2wt, a function x2s -> complex free-wave elevation amplitude).
-    """
-    h, g = depth, G
-    period = waves.period_from_kh(kh, h)
+@pytest.mark.parametrize("paddle, hinge", [("piston", 0.0), ("flap", 0.0), ("flap", 0.4)])
+def test_second_order_solution_satisfies_its_equations(paddle, hinge):
+    """The pieces of second_order_paddle checked against their equations, not against themselves:
+    the first-order modes meet the paddle at every depth; the (0, 0) pair is Stokes' bound wave;
+    the closed-form projections of the paddle terms equal quadrature of the series fields; and the
+    returned X2 makes the free wave vanish."""
+    depth, height, kh = 1.0, 0.02, 0.7
+    period = waves.period_from_kh(kh, depth)
     omega = 2 * np.pi / period
-    ks = np.concatenate([[kh / h + 0j], 1j * _evanescent_kh(omega ** 2 * h / g, n_modes) / h])
-    q0 = waves.wavenumber(period / 2, h)
-    x1 = 0.5j * stroke
+    sol = waves.second_order_paddle(height, period, depth, paddle, hinge, n_modes=800)
+    ks, c = sol.wavenumbers, sol.coefficients
+    x1 = 0.5j * height / waves.transfer_function(kh, paddle, hinge / depth if paddle == "flap" else 0)
+    s_of_u = (lambda u: np.ones_like(u)) if paddle == "piston" else (
+        lambda u: (u + hinge) / (depth + hinge))
+    u = np.array([0.1, 0.35, 0.6, 0.9])
+    ux = (1j * ks[None, :] * c[None, :] * np.cosh(ks[None, :] * u[:, None])).sum(axis=1)
+    np.testing.assert_allclose(ux, -1j * omega * x1 * s_of_u(u), rtol=2e-5)
+    a = 0.5 * height
+    assert sol.bound[0, 0] == pytest.approx(-0.375j * a ** 2 * omega / np.sinh(kh) ** 4, rel=1e-10)
+    assert abs(sol.free_elevation(sol.x2)) < 1e-12 * abs(sol.free_elevation(0.0))
+    # the free wave is linear in x2 with the slope the projection of X2 s(z) gives
+    g = waves.G
+    q0 = waves.wavenumber(period / 2, depth)
+    xg, wg = np.polynomial.legendre.leggauss(400)
+    uq, wq = 0.5 * depth * (xg + 1), 0.5 * depth * wg
+    weight = np.sum(wq * s_of_u(uq) * np.cosh(q0 * uq))
+    norm = np.sum(wq * np.cosh(q0 * uq) ** 2)
+    slope = sol.free_elevation(1e-4) - sol.free_elevation(0.0)
+    expected = 2j * omega / g * (-2j * omega * 1e-4 * weight) / (1j * q0 * norm) * np.cosh(q0 * depth)
+    assert slope == pytest.approx(expected, rel=1e-9)
 
-    def norm(q):  # INT_{-h}^{0} cosh^2(q (h+z)) dz
-        return (np.sinh(2 * q * h) + 2 * q * h) / (4 * q)
 
-    c = -omega * x1 * np.sinh(ks * h) / (ks ** 2 * norm(ks))
-    ch, sh = np.cosh(ks * h), np.sinh(ks * h)
-    ax, az, a0, azz = 1j * ks * c * ch, ks * c * sh, c * ch, ks ** 2 * c * ch  # at z = 0
-    forcing = (1j * omega * (np.outer(ax, ax) + np.outer(az, az))
-               + np.outer(-1j * omega * a0, g * azz - omega ** 2 * az) / (2 * g))
-    kk = ks[:, None] + ks[None, :]
-    bound = forcing / (g * kk * np.sinh(kk * h) - 4 * omega ** 2 * np.cosh(kk * h))
+def test_flap_second_order_tends_to_the_piston_for_a_deep_hinge():
+    depth, height = 1.0, 0.02
+    for kh in (0.3, 1.0, 2.0):
+        period = waves.period_from_kh(kh, depth)
+        piston = waves.second_order_paddle(height, period, depth, "piston").x2
+        flap = waves.second_order_paddle(height, period, depth, "flap", hinge_depth=1e8).x2
+        assert flap == pytest.approx(piston, rel=1e-6)
 
-    def proj(q):  # INT_{-h}^{0} cosh(q (h+z)) cosh(q0 (h+z)) dz
-        return 0.5 * (np.sinh((q + q0) * h) / (q + q0) + np.sinh((q - q0) * h) / (q - q0))
 
-    rest = -0.5 * x1 * np.sum(-ks ** 2 * c * proj(ks)) - np.sum(1j * kk * bound * proj(kk))
-    weight = np.sinh(q0 * h) / q0  # INT cosh(q0 (h+z)) dz, the piston's projection
+def test_second_order_converges_in_the_evanescent_modes():
+    depth, height = 1.0, 0.02
+    for paddle in waves.PADDLES:
+        for kh, tol in ((0.2, 1e-4), (0.5, 5e-4), (1.5, 3e-3), (3.0, 1e-2)):
+            period = waves.period_from_kh(kh, depth)
+            fine = waves.second_order_paddle(height, period, depth, paddle, n_modes=1600).x2
+            x2 = waves.second_order_paddle(height, period, depth, paddle).x2
+            assert abs(x2 - fine) < tol * abs(fine)
 
-    def free_elevation(x2s):
-        d0 = (-2j * omega * (1j * x2s) * weight + rest) / (1j * q0 * norm(q0))
-        return 2j * omega / g * d0 * np.cosh(q0 * h)
 
-    x2 = rest / (2j * omega * weight)  # X2 = X2c + i X2s
-    # self-checks of the reference: paddle condition at mid-depth, and the (0, 0) pair is Stokes'
-    u_mid = np.sum(1j * ks * c * np.cosh(ks * h / 2))
-    assert abs(u_mid + 1j * omega * x1) < 1e-4 * abs(omega * x1)
-    a = 0.5 * stroke * waves.transfer_function(kh, "piston")
-    assert bound[0, 0] == pytest.approx(-0.375j * a ** 2 * omega / np.sinh(kh) ** 4, rel=1e-10)
-    return (x2.imag, x2.real), free_elevation
+def test_flap_second_order_long_wave_limit():
+    """As kh -> 0 a bed-hinged flap's X2 tends to the volume-flux (Madsen-type) balance with the
+    flap's profile, H^2/(32 h/2) (3 cosh/sinh^3 - 2/m1_flap): the leading 3/(kh)^3 agrees, the
+    evanescent modes (excited at O(1) by the flap's non-uniform profile) change the O(1/kh) term,
+    so the relative difference falls as (kh)^2. The correction is then in phase with the
+    progressive mode (X2c << X2s) and makes the first-order flap's free wave vanish."""
+    depth, height = 1.0, 0.01
+    diffs, phase = [], []
+    for kh in (0.05, 0.1, 0.2):
+        period = waves.period_from_kh(kh, depth)
+        sol = waves.second_order_paddle(height, period, depth, "flap")
+        m1 = waves.transfer_function(kh, "flap")
+        flux = height ** 2 / (16 * depth) * (3 * np.cosh(kh) / np.sinh(kh) ** 3 - 2 / m1)
+        diffs.append(abs(sol.x2.imag / flux - 1))
+        phase.append(abs(sol.x2.real / sol.x2.imag))
+        assert sol.x2.imag > 0 and phase[-1] < 3e-3
+        assert abs(sol.free_elevation(sol.x2)) < 1e-10 * abs(sol.free_elevation(0.0))
+    assert phase[0] < phase[1] < phase[2]
+    assert diffs[0] < 0.005
+    np.testing.assert_allclose(np.array(diffs[1:]) / np.array(diffs[:-1]), 4.0, rtol=0.1)
 
 
 def test_madsen_cancels_the_free_second_harmonic_in_long_waves():
@@ -344,7 +362,7 @@ def test_madsen_cancels_the_free_second_harmonic_in_long_waves():
         height = stroke * waves.transfer_function(kh, "piston")
         madsen = waves.madsen_second_harmonic(height, waves.period_from_kh(kh, depth), depth)
         assert madsen > 0 and x2s > 0  # same sign: the paddle pushes with the bound crest
-        assert abs(free(madsen)) < tol * abs(free(0.0))  # first-order piston's spurious wave removed
+        assert abs(free(1j * madsen)) < tol * abs(free(0.0))  # first-order piston's spurious wave removed
         assert abs(x2c) < 1e-3 * x2s
         # 32 h X2 / H^2 = 3/(kh)^3 - 2/kh + O(kh) for both: a wrong -2/m1 term would leave O(1/kh)
         assert abs(32 * depth * (x2s - madsen) / height ** 2) < 2.5 * kh
@@ -352,7 +370,7 @@ def test_madsen_cancels_the_free_second_harmonic_in_long_waves():
 
 def test_madsen_is_only_a_long_wave_correction():
     """At intermediate depth Madsen's X2 departs from the full theory (the evanescent modes matter
-    for a piston); wave_warnings(order=2) warns beyond kh = waves.MADSEN_KH_LIMIT."""
+    for a piston); that is why order 2 uses the full theory."""
     depth, stroke = 1.0, 0.01
     ratios = {}
     for kh in (0.5, waves.MADSEN_KH_LIMIT, 1.0):
@@ -363,6 +381,13 @@ def test_madsen_is_only_a_long_wave_correction():
     assert 1.0 < ratios[0.5] < 1.10
     assert ratios[waves.MADSEN_KH_LIMIT] > 1.10
     assert ratios[1.0] > 2.0
+
+
+def test_second_order_bad_input():
+    with pytest.raises(ValueError, match="paddle"):
+        waves.second_order_paddle(0.01, 1.0, 0.5, "plunger")
+    with pytest.raises(ValueError, match="height"):
+        waves.second_order_paddle(-0.01, 1.0, 0.5, "flap")
 
 
 # --------------------------------------------------------------------------------------------------
@@ -400,24 +425,22 @@ def test_nonlinearity_warnings():
     depth = 1.0
     msgs = waves.wave_warnings(0.08 * 2 * np.pi / 3.0, waves.period_from_kh(3.0, depth), depth)
     assert len(msgs) == 1 and "a2/a1" in msgs[0] and "0.128" in msgs[0]
-    # at kh = 3 Madsen's correction does not hold, so order 2 is not offered as the remedy ...
-    assert "order 2" not in msgs[0]
-    # ... but it is in shallow water, where it does
+    # the full second-order theory holds at any kh, so order 2 is offered as the remedy
+    assert "or generate at order 2" in msgs[0]
     assert any("or generate at order 2" in m for m in waves.wave_warnings(*_case(0.3, 0.1)))
     # order 2, shallow: Ursell 43.9 > 26.3; order 1 warns about the second harmonic instead
     msgs = waves.wave_warnings(*_case(0.3, 0.1), order=2)
     assert len(msgs) == 1 and "Ursell number U = H L^2/h^3 = 43.9" in msgs[0] and "26.3" in msgs[0]
     assert any("a2/a1" in m for m in waves.wave_warnings(*_case(0.3, 0.1)))
-    # order 2 at kh = 1: Madsen's correction is off
-    msgs = waves.wave_warnings(*_case(1.0, 0.1), order=2)
-    assert len(msgs) == 1 and "kh = 1 exceeds 0.6" in msgs[0] and "Madsen" in msgs[0]
+    # order 2 at kh = 1 and a mild wave: nothing to warn about (the full theory holds at any kh)
+    assert waves.wave_warnings(*_case(1.0, 0.1), order=2) == []
     with pytest.raises(ValueError, match="order"):
         waves.wave_warnings(*_case(1.0, 0.1), order=3)
 
 
 def test_warnings_are_sentences():
     msgs = (waves.wave_warnings(*_case(0.5, 0.9)) + waves.wave_warnings(*_case(0.3, 0.9), order=2)
-            + waves.wave_warnings(*_case(1.0, 0.1), order=2))
+            + waves.wave_warnings(*_case(3.0, 0.4)))
     assert len(msgs) >= 5
     for m in msgs:
         assert m[0].isalpha() and m.endswith(".") and any(ch.isdigit() for ch in m)

@@ -50,10 +50,37 @@ def test_stroke_for_a_target_height_follows_the_transfer_function(repo, paddle, 
     assert x0 + slope * (h - z0) == pytest.approx(0.5 * info["stroke"], rel=1e-9)
 
 
+@pytest.mark.parametrize("paddle, hinge", [("piston", 0.0), ("flap", 0.0), ("flap", 0.1)])
+def test_second_order_signal_adds_the_full_theory_correction(repo, paddle, hinge):
+    """order = 2: the still-water-level motion gains X2 = Re{x2 e^(-2iwt)} of second_order_paddle
+    (a flap as the angle X2 / (h + d)), on top of the unchanged first-order stroke."""
+    from pysphysics.waves import second_order_paddle
+
+    extra = [f"wavemaker.hinge_depth={hinge}"] if paddle == "flap" else []
+    first, info1 = wavemaker(load(repo, paddle, extra))
+    second, info2 = wavemaker(load(repo, paddle, extra + ["wavemaker.order=2"]))
+    case = load(repo, paddle, extra)
+    h, T, H = case.wavetank.depth, case.wavemaker.period, case.wavemaker.wave_height
+    x2 = second_order_paddle(H, T, h, paddle, hinge).x2
+    assert info2["stroke"] == info1["stroke"] and info2["second_order_amplitude"] == abs(x2) > 0
+    w = 2 * math.pi / T
+    for t in np.linspace(2.0 * T, 3.0 * T, 7):  # after the ramp
+        def top(motion):
+            x0, slope, z0 = motion.face_line(t)
+            return x0 + slope * (h - z0)
+        lever = 1.0 if paddle == "piston" else h + hinge
+        extra_x = (x2.imag * math.sin(2 * w * t) + x2.real * math.cos(2 * w * t))
+        if paddle == "piston":
+            assert top(second) - top(first) == pytest.approx(extra_x, abs=1e-12)
+        else:  # angles add: tan(a + b) - tan(a) ~ b (1 + tan^2 a)
+            assert math.atan(top(second) / lever) - math.atan(top(first) / lever) == pytest.approx(
+                extra_x / lever, rel=1e-9, abs=1e-15)
+
+
 @pytest.mark.parametrize("extra, words", [
     (["wavemaker.stroke=0.05"], "exactly one of wavemaker.wave_height"),
+    (["wavemaker.order=3"], "wavemaker.order"),
     (["wavemaker.wave_height=0.0"], "exactly one of wavemaker.wave_height"),
-    (["wavemaker.paddle=flap", "wavemaker.order=2"], "is for a piston"),
     (["wavemaker.motion=file"], "needs wavemaker.file"),
     (["wavemaker.motion=file", "wavemaker.file=nowhere.txt"], "nowhere.txt"),
     (["wavetank.depth=0.6"], "not lower than the tank walls"),

@@ -38,28 +38,32 @@ def smooth_ramp(t: float, ramp_time: float) -> tuple[float, float]:
 
 @dataclass(frozen=True)
 class RegularSignal:
-    """Paddle signal X(t) = r(t) [A1 sin(w t) + A2 sin(2 w t)] and its time derivative.
+    """Paddle signal X(t) = r(t) [A1 sin(w t) + A2 sin(2 w t) + B2 cos(2 w t)] and its rate.
 
-    ``A1`` is half the stroke S/2 (a displacement in m, or an angle in rad for a flap); ``A2`` the
-    second-order correction (Madsen 1971), 0 for first-order generation.
+    ``A1`` is half the stroke S/2 (a displacement in m, or an angle in rad for a flap); ``A2`` and
+    ``B2`` the second-order correction (``pysphysics.waves.second_order_paddle``), 0 for
+    first-order generation.
     """
 
     amplitude: float
     period: float
     ramp_time: float = 0.0
     second_harmonic: float = 0.0
+    second_harmonic_cos: float = 0.0
 
     def __call__(self, t: float) -> tuple[float, float]:
         w = 2.0 * math.pi / self.period
-        s = self.amplitude * math.sin(w * t) + self.second_harmonic * math.sin(2 * w * t)
+        s2, c2 = math.sin(2 * w * t), math.cos(2 * w * t)
+        s = (self.amplitude * math.sin(w * t) + self.second_harmonic * s2
+             + self.second_harmonic_cos * c2)
         ds = w * (self.amplitude * math.cos(w * t)
-                  + 2.0 * self.second_harmonic * math.cos(2 * w * t))
+                  + 2.0 * (self.second_harmonic * c2 - self.second_harmonic_cos * s2))
         r, dr = smooth_ramp(t, self.ramp_time)
         return r * s, dr * s + r * ds
 
     @property
     def extent(self) -> tuple[float, float]:
-        a = abs(self.amplitude) + abs(self.second_harmonic)
+        a = abs(self.amplitude) + math.hypot(self.second_harmonic, self.second_harmonic_cos)
         return -a, a
 
 

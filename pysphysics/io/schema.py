@@ -697,7 +697,7 @@ def _rule_wavetank_size(v) -> None:
 
 
 def _rule_wavemaker(v) -> None:
-    """Regular waves need a period and exactly one of wave_height and stroke; order 2 is for a piston with regular waves; motion = "file" needs a readable file of (time, value) rows. Warns when the wave breaks or leaves the validity of the theory used (steepness, H/h, Ursell number), or the tank is too short to measure it."""
+    """Regular waves need a period and exactly one of wave_height and stroke; motion = "file" needs a readable file of (time, value) rows. Warns when the wave breaks or leaves the validity of the theory used (steepness, H/h, Ursell number), or the tank is too short to measure it."""
     from ..waves import transfer_function, wave_warnings, wavenumber
 
     paddle, motion = v["wavemaker.paddle"], v["wavemaker.motion"]
@@ -720,9 +720,6 @@ def _rule_wavemaker(v) -> None:
                f"wavemaker.stroke (the paddle stroke S, peak to peak at the still-water level); "
                f"got {v.ref('wavemaker.wave_height')} and {v.ref('wavemaker.stroke')}",
                "wavemaker.wave_height", "wavemaker.stroke")
-    if v["wavemaker.order"] == 2 and paddle != "piston":
-        v.fail(f"{v.ref('wavemaker.order')} (Madsen 1971 second-order generation) is for a piston; "
-               f"{v.ref('wavemaker.paddle')}", "wavemaker.order", "wavemaker.paddle")
     period, g = v["wavemaker.period"], v["fluid.gravity"]
     k = float(wavenumber(period, depth, g))
     kh = k * depth
@@ -851,8 +848,9 @@ SCHEMA = section(
             "still-water level (give this or wave_height)", ge=0.0),
         key("order", int, 1, doc="wave generation order",
             choices={1: "linear (first-order) paddle signal",
-                     2: "second-order piston signal of Madsen (1971), which suppresses the "
-                        "spurious free second harmonic"}),
+                     2: "second-order piston or flap signal (full second-order wavemaker "
+                        "theory, Schaffer 1996), which suppresses the spurious free second "
+                        "harmonic"}),
         key("ramp_periods", float, 2.0, "-", doc="length of the smooth start, in periods (the signal is "
             "multiplied by (1 - cos(pi t / T_ramp)) / 2)", ge=0.0),
         key("hinge_depth", float, 0.0, "m", "flap only: depth of the hinge below the bed (0 = at "
