@@ -10,9 +10,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
-from .jit import INLINE, SERIAL
+from .jit import INLINE, PARALLEL
 
 
 def speed_of_sound(coefficient: float, g: float, height: float) -> float:
@@ -53,10 +53,24 @@ def hydrostatic_density(depth, rho0: float, b: float, gamma: float, g: float):
     return rho0 * (1.0 + (gamma - 1.0) * rho0 * g * depth / (gamma * b)) ** (1.0 / (gamma - 1.0))
 
 
-@njit(**SERIAL)
+@njit(**PARALLEL)
 def update_pressure_terms(rho, rho0, b, gamma, c0, p, p_over_rho2, sound):
-    """Per-particle EOS pass before the pair loop: p, p/rho^2 and the sound speed c."""
-    for i in range(rho.size):
+    """Per-particle EOS pass before the pair loop: p, p/rho^2 and the sound speed c.
+
+    For the usual gamma = 7 the powers are products, (rho/rho0)^3 and its square times rho/rho0,
+    which vectorise (two calls of pow per particle do not); other exponents call pow.
+    """
+    if gamma == 7.0:
+        for i in prange(rho.size):
+            r = rho[i]
+            x = r / rho0
+            x3 = x * x * x
+            pi = b * (x3 * x3 * x - 1.0)
+            p[i] = pi
+            p_over_rho2[i] = pi / (r * r)
+            sound[i] = c0 * x3
+        return
+    for i in prange(rho.size):
         r = rho[i]
         pi = tait_pressure(r, rho0, b, gamma)
         p[i] = pi

@@ -28,9 +28,9 @@ from .neighbours import row_range
 
 CHUNK = 64  # particles per work item of the parallel pair loop
 from .terms import (ARTIFICIAL_VISCOSITY, DENSITY_DIFFUSIONS, FOURTAKAS, LAMINAR_SPS,
-                    LAMINAR_VISCOSITY, NO_DIFFUSION, VISCOSITIES, artificial_viscosity,
-                    continuity_term, density_diffusion, laminar_viscosity, pressure_term,
-                    sps_stress_over_rho)
+                    LAMINAR_VISCOSITY, NO_DIFFUSION, NO_VISCOSITY, VISCOSITIES,
+                    artificial_viscosity, continuity_term, density_diffusion, laminar_viscosity,
+                    pair_reciprocals, pressure_term, sps_stress_over_rho)
 
 
 @dataclass(frozen=True)
@@ -159,14 +159,17 @@ class Scheme:
 
     def work_bytes(self, n: int, n_fluid: int, dim: int) -> int:
         """Bytes of the work arrays the rates and the filter hold for ``n`` particles (what
-        ``_work`` holds once they have run): the SPS stress, the filtered density and, for a
-        float32 loop, the float32 copies of the inputs and rates."""
+        ``_work`` holds once they have run): the SPS stress, m/rho for density diffusion, the
+        filtered density and, for a float32 loop, the float32 copies of the inputs and rates."""
         sps = 6 * n if self.viscosity == "laminar_sps" else 0
+        volume = n if self.diffusion != "none" else 0  # m/rho, in the loop's precision
         total = 8 * sps + (8 * n_fluid if self.density_filter != "none" else 0)
         if self.precision == "float32":
-            # vel, rho, mass, p/rho^2, c, SPS stress (or its placeholder), gravity in;
+            # vel, rho, mass, p/rho^2, c, m/rho, SPS stress (or its placeholder), gravity in;
             # d rho/dt, acceleration, viscous maximum out
-            total += 4 * ((2 * dim + 6) * n + (sps or _NO_SPS.size) + dim)
+            total += 4 * ((2 * dim + 6) * n + volume + (sps or _NO_SPS.size) + dim)
+        else:
+            total += 8 * volume
         return total
 
     def filter_density(self, particles, cells, step: int) -> bool:
@@ -195,9 +198,14 @@ class Scheme:
         scalars, hydro = self._loop_constants
         common = (particles.n_fluid, cells.cell, cells.ncell, cells.reach, cells.fluid_start,
                   cells.boundary_start, *scalars, hydro)
+        dtype = PRECISIONS[self.precision]
+        volume = _NO_VOLUME.astype(dtype)
+        if self.diffusion != "none":  # m/rho in the loop's precision, read by diffusion only
+            volume = np.divide(particles.mass, particles.rho, casting="same_kind",
+                               out=self._array("volume", (particles.n,), dtype))
         if self.precision == "float64":
-            self._loop(particles.pos, particles.vel, particles.rho, particles.mass, p_over_rho2,
-                       sound, *common, sps, gravity, drho, acc, visc_max)
+            self._loop(particles.pos, particles.vel, particles.rho, particles.mass, volume,
+                       p_over_rho2, sound, *common, sps, gravity, drho, acc, visc_max)
             return
         # float32 pair loop: float32 copies in, float64 rates out; positions stay float64 (the
         # loop takes their differences before rounding).
@@ -211,20 +219,22 @@ class Scheme:
         outs = [self._array("drho32", (n,), f), self._array("acc32", (dim, n), f),
                 self._array("vmax32", (n,), f)]
         vel, rho, mass, pr2, c, sps32, g32 = ins
-        self._loop(particles.pos, vel, rho, mass, pr2, c, *common, sps32, g32, *outs)
+        self._loop(particles.pos, vel, rho, mass, volume, pr2, c, *common, sps32, g32, *outs)
         for dst, src in zip((drho, acc, visc_max), outs):
             np.copyto(dst, src)
 
 
 @njit(**PARALLEL)
-def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, p_over_rho2, sound,
-               n_fluid, cell, ncell, reach, fluid_start, boundary_start, h, support, kernel_alpha,
+def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, volume, p_over_rho2,
+               sound, n_fluid, cell, ncell, reach, fluid_start, boundary_start, h, support, kernel_alpha,
                eta2, visc_alpha, visc_beta, nu0, delta_h_c0, hydrostatic_coef, sps, gravity, drho, acc,
                visc_max):
     """Fused gather loop: one pass over the neighbours of every particle, no atomics.
 
     Writes ``drho[i]`` for every particle, ``acc[:, i]`` (gravity included) for fluid particles and
     ``visc_max[i] = max_j |v_ij . r_ij| / (r_ij^2 + eta^2)`` for the viscous time-step condition.
+    ``volume`` = m/rho per particle, read only by density diffusion (else a placeholder).
+    One division and one square root per pair: the float64 loop is bound by that unit.
     """
     kernel_id = literally(kernel_id)
     viscosity_id = literally(viscosity_id)
@@ -291,22 +301,28 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
                             dvy = vyi - vy[j]
                             vdotr += dvy * dy
                         mj = mass[j]
+                        rhoj = rho[j]
+                        r2e = r2 + eta2
+                        if viscosity_id == NO_VISCOSITY:
+                            inv_r2e = real(h, 1.0) / r2e
+                        else:
+                            inv_r2e, inv_rho_sum, inv_both = pair_reciprocals(r2e, rhoi + rhoj)
                         ar += continuity_term(mj, vdotr, f)
                         if diffusion_id != NO_DIFFUSION:
-                            ar += density_diffusion(rhoi, rho[j], mj, f, r2, eta2, dz, dd,
+                            ar += density_diffusion(rhoi, rhoj, volume[j], f, r2, inv_r2e, dz, dd,
                                                     hydrostatic_coef, diffusion_id == FOURTAKAS)
                         coef = pressure_term(pri, p_over_rho2[j])
                         if viscosity_id == ARTIFICIAL_VISCOSITY:
-                            coef += artificial_viscosity(vdotr, r2, h, eta2, ci, sound[j], rhoi,
-                                                         rho[j], visc_alpha, visc_beta)
-                        vmax = fmax(vmax, abs(vdotr) / (r2 + eta2) if r2 < support2 else zero)
+                            coef += artificial_viscosity(vdotr, inv_r2e, inv_rho_sum, h, ci,
+                                                         sound[j], visc_alpha, visc_beta)
+                        vmax = fmax(vmax, abs(vdotr) * inv_r2e if r2 < support2 else zero)
                         s = -mj * coef * f
                         ax += s * dx
                         az += s * dz
                         if dim == 3:
                             ay += s * dy
                         if viscosity_id == LAMINAR_VISCOSITY or viscosity_id == LAMINAR_SPS:
-                            lam = laminar_viscosity(mj, f, r2, eta2, rhoi, rho[j], nu0)
+                            lam = laminar_viscosity(mj, f, r2, inv_both, nu0)
                             ax += lam * dvx
                             az += lam * dvz
                             if dim == 3:
@@ -338,6 +354,7 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
 DENSITY_FILTERS = ("none", "shepard", "mls")
 PRECISIONS = {"float64": np.float64, "float32": np.float32}
 _NO_SPS = np.zeros((6, 1))  # placeholder argument when the SPS term is not in the loop
+_NO_VOLUME = np.zeros(1)  # likewise for m/rho without density diffusion
 
 
 @njit(**PARALLEL)

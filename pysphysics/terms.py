@@ -35,29 +35,43 @@ def pressure_term(p_over_rho2_i, p_over_rho2_j):
 
 
 @njit(**INLINE)
-def artificial_viscosity(vdotr, r2, h, eta2, c_i, c_j, rho_i, rho_j, alpha, beta):
+def artificial_viscosity(vdotr, inv_r2e, inv_rho_sum, h, c_i, c_j, alpha, beta):
     """Monaghan artificial viscosity Pi_ij (Monaghan 1992, eq. 4.1; Monaghan & Gingold 1983).
 
     mu_ij = h v_ij.r_ij / (r_ij^2 + eta^2), Pi_ij = (-alpha c_ij mu_ij + beta mu_ij^2) / rho_ij for
     approaching pairs (v_ij.r_ij < 0), else 0; c_ij, rho_ij are pair means and eta^2 = 0.01 h^2.
-    Written branch-free (mu clamped to <= 0) so the pair loop vectorises.
+    Takes the reciprocals ``inv_r2e`` = 1/(r^2 + eta^2) and ``inv_rho_sum`` = 1/(rho_i + rho_j),
+    which the pair loop gets from one division (see pair_reciprocals). Written branch-free (mu
+    clamped to <= 0) so the pair loop vectorises.
     """
-    mu = fmin(h * vdotr / (r2 + eta2), real(vdotr, 0.0))
+    mu = fmin(h * vdotr * inv_r2e, real(vdotr, 0.0))
     return ((-alpha * real(vdotr, 0.5) * (c_i + c_j) * mu + beta * mu * mu) * real(vdotr, 2.0)
-            / (rho_i + rho_j))
+            * inv_rho_sum)
 
 
 @njit(**INLINE)
-def laminar_viscosity(m_j, f, r2, eta2, rho_i, rho_j, nu0):
+def pair_reciprocals(r2e, rho_sum):
+    """1/(r^2 + eta^2), 1/(rho_i + rho_j) and 1/((r^2 + eta^2)(rho_i + rho_j)) from one division.
+
+    The float64 pair loop is bound by the divide and square-root unit: the viscous terms need both
+    reciprocals, and 1/(a b) times b or a gives each of them for the price of one division.
+    """
+    both = real(r2e, 1.0) / (r2e * rho_sum)
+    return both * rho_sum, both * r2e, both
+
+
+@njit(**INLINE)
+def laminar_viscosity(m_j, f, r2, inv_both, nu0):
     """Laminar viscous term of Lo & Shao (2002, Appl. Ocean Res. 24, 275), after Morris et al.
     (1997, J. Comput. Phys. 136, 214): the factor L_ij with
 
         (d v_i/dt)_visc = sum_j m_j 4 nu0 (r_ij . grad_i W_ij) / ((rho_i + rho_j)(r_ij^2 + eta^2)) v_ij
                         = sum_j L_ij v_ij,   L_ij = 4 nu0 m_j F r^2 / ((rho_i + rho_j)(r^2 + eta^2)),
 
-    (grad_i W = F r_ij, F <= 0: the term opposes the relative velocity).
+    (grad_i W = F r_ij, F <= 0: the term opposes the relative velocity); ``inv_both`` is
+    1/((rho_i + rho_j)(r^2 + eta^2)).
     """
-    return real(f, 4.0) * nu0 * m_j * f * r2 / ((rho_i + rho_j) * (r2 + eta2))
+    return real(f, 4.0) * nu0 * m_j * f * r2 * inv_both
 
 
 @njit(**INLINE)
@@ -99,7 +113,8 @@ DENSITY_DIFFUSIONS = {"none": NO_DIFFUSION, "molteni_colagrossi": MOLTENI_COLAGR
 
 
 @njit(**INLINE)
-def density_diffusion(rho_i, rho_j, m_j, f, r2, eta2, dz, delta_h_c0, hydrostatic_coef, fourtakas):
+def density_diffusion(rho_i, rho_j, v_j, f, r2, inv_r2e, dz, delta_h_c0, hydrostatic_coef,
+                      fourtakas):
     """delta-SPH density diffusion, fluid-fluid pairs: the term added to d rho_i/dt.
 
     Molteni & Colagrossi (2009, CPC 180, 861):
@@ -112,10 +127,12 @@ def density_diffusion(rho_i, rho_j, m_j, f, r2, eta2, dz, delta_h_c0, hydrostati
     so still water is not pushed away from its hydrostatic state. The power is replaced by its
     expansion to second order in x, rho0 (x/gamma)(1 + (1/gamma - 1) x/2) (relative error
     ~1.4 x^2, x <= 2h/H * gamma/coef^2; 1e-5 at the default resolution): a pow per pair would keep
-    the loop from vectorising. ``hydrostatic_coef`` = (rho0 g / B, (1/gamma - 1)/2, rho0/gamma).
+    the loop from vectorising. ``hydrostatic_coef`` = (rho0 g / B, (1/gamma - 1)/2, rho0/gamma);
+    ``v_j`` = m_j/rho_j (precomputed per particle: a load instead of a division per pair) and
+    ``inv_r2e`` = 1/(r^2 + eta^2).
     """
     drho = rho_j - rho_i
     if fourtakas:
         x = hydrostatic_coef[0] * dz
         drho -= hydrostatic_coef[2] * x * (real(f, 1.0) + hydrostatic_coef[1] * x)
-    return -real(f, 2.0) * delta_h_c0 * drho * f * r2 / (r2 + eta2) * m_j / rho_j
+    return -real(f, 2.0) * delta_h_c0 * drho * f * r2 * inv_r2e * v_j
