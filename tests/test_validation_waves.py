@@ -15,9 +15,11 @@ from pysphysics.post.validate_waves import DOCUMENTED_RUNS, run_validation
 
 
 # Measured 1.159 (docs/waves.md): at 10 particles per height and 30 per depth, H/h = 0.33 and the
-# wave is far outside first-order theory (a2/a1 = 0.59); the heights grow along the flume.
-FLAP_KH05 = pytest.mark.xfail(strict=True, reason="kh = 0.5 flap: H/H_target 1.159, a first-order "
-                              "flap at a2/a1 = 0.59 radiates a free second harmonic")
+# wave is far outside first-order theory (a2/a1 = 0.59, Ursell number 53); the heights grow along
+# the flume. Its first harmonic, what linear theory predicts, is 0.923 of the target; second-order
+# generation removes the growth but the crest-to-trough height is then 1.27 (higher harmonics).
+FLAP_KH05 = pytest.mark.xfail(strict=True, reason="kh = 0.5 flap: H/H_target 1.159 at Ursell "
+                              "number 53, where the crest-to-trough height is not linear theory's")
 
 
 @pytest.mark.slow
@@ -29,5 +31,6 @@ def test_regular_waves_match_linear_wavemaker_theory(tmp_path, paddle, kh):
     r = run_validation(paddle, kh, out_root=tmp_path, depth_particles=depth_particles,
                        extra_overrides=overrides, threads=1)
     assert r["waves_per_gauge"] >= 4
+    assert r["first_harmonic_ratio"] == pytest.approx(1.0, abs=0.15)  # recorded: 0.87-0.98
     assert r["height_ratio"] == pytest.approx(1.0, abs=0.10)
     assert r["period_ratio"] == pytest.approx(1.0, abs=0.02)

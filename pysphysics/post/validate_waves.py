@@ -5,7 +5,10 @@ with a damping zone one wavelength long at its end. Surface gauges stand from 3 
 (clear of its evanescent modes) to one wavelength before the damping zone. At each gauge the waves
 are measured by zero up-crossing: the first 4 complete waves starting one period after the fully
 ramped wave train reaches it (the ramp's end travels at the group velocity). The mean height over the gauges
-is compared with the Biesel target H, and the mean period with the paddle's.
+is compared with the Biesel target H, and the mean period with the paddle's. Beside it the first
+harmonic's height 2 |c1| over the same 4 periods is reported (``first_harmonic_ratio``): that is
+what linear theory predicts; the crest-to-trough height of a non-linear wave also holds its
+harmonics (at kh = 0.5 and H/h = 1/3 it is 1.2-1.4 times 2 |c1|).
 
 Run it with ``python -m pysphysics.post.validate_waves --paddle piston --kh 1.0 [--documented]``
 (``--documented``: the depth and settings of docs/waves.md, ``DOCUMENTED_RUNS``) or the slow test
@@ -22,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io.gauges import SURFACE_FILE, read_gauges
-from .wave_analysis import zero_upcrossing_waves
+from .wave_analysis import harmonic_amplitudes, zero_upcrossing_waves
 
 MEASURE_PERIODS = 4
 
@@ -34,22 +37,27 @@ DOCUMENTED_RUNS = {2.0: (40, ()), 1.0: (40, FAST), 0.5: (30, FAST)}
 
 
 def validation_overrides(paddle: str, kh: float, dx: float = 0.005, depth_particles: int = 40,
-                         height_particles: int = 10, g: float = 9.81) -> list[str]:
-    """``--set`` overrides of ``cases/wavetank_<paddle>.toml`` that build the validation flume."""
+                         height_particles: int = 10, g: float = 9.81, stretch: float = 0.25,
+                         gap: float = 1.0, damping: float = 1.0, n_gauges: int = 5,
+                         measure_periods: float = MEASURE_PERIODS) -> list[str]:
+    """``--set`` overrides of ``cases/wavetank_<paddle>.toml`` that build the validation flume:
+    gauges over ``stretch`` wavelengths from 3 h, then ``gap`` wavelengths to a damping zone
+    ``damping`` wavelengths long; the run lasts until ``measure_periods`` waves after the ramped
+    train has passed the last gauge."""
     from ..waves import group_velocity, period_from_kh
 
     h = depth_particles * dx
     height = height_particles * dx
     period = float(period_from_kh(kh, h, g))
     wavelength = 2 * math.pi * h / kh
-    first, last = 3 * h, 3 * h + 0.25 * wavelength
-    damping = wavelength
-    length = last + wavelength + damping
+    first, last = 3 * h, 3 * h + stretch * wavelength
+    damping = damping * wavelength
+    length = last + gap * wavelength + damping
     cg = float(group_velocity(period, h, g))
     ramp = 2.0
     # 4 complete zero up-crossing waves need up to 5 periods after the start of the window
-    end = ramp * period + last / cg + (MEASURE_PERIODS + 2.5) * period
-    gauges = np.linspace(first, last, 5)
+    end = ramp * period + last / cg + (measure_periods + 2.5) * period
+    gauges = np.linspace(first, last, n_gauges)
     return [
         f"case.name=waves_{paddle}_kh{kh:g}", f"case.end_time={end:.4f}",
         f"wavetank.length={length:.4f}", f"wavetank.depth={h:.6g}",
@@ -77,11 +85,17 @@ def measure(run_dir, depth: float, period: float, ramp_time: float, g: float = 9
         stats = zero_upcrossing_waves(series.time, eta, t0)
         heights = stats.heights[:MEASURE_PERIODS]  # the first 4 complete waves after t0
         periods = stats.periods[:MEASURE_PERIODS]
+        # what linear theory predicts is the first harmonic: 2 |c1| over the same 4 periods
+        c = harmonic_amplitudes(series.time, eta, period, t0, MEASURE_PERIODS, harmonics=3)
         gauges.append({"x": x, "t_start": t0, "height": float(np.mean(heights)),
-                       "period": float(np.mean(periods)), "waves": int(heights.size)})
+                       "period": float(np.mean(periods)), "waves": int(heights.size),
+                       "first_harmonic_height": float(2 * abs(c[0])),
+                       "harmonic_ratios": [float(abs(c[1]) / abs(c[0])),
+                                           float(abs(c[2]) / abs(c[0]))]})
     return {"gauges": gauges,
             "height": float(np.mean([s["height"] for s in gauges])),
             "period": float(np.mean([s["period"] for s in gauges])),
+            "first_harmonic_height": float(np.mean([s["first_harmonic_height"] for s in gauges])),
             "waves_per_gauge": min(s["waves"] for s in gauges)}
 
 
@@ -138,6 +152,8 @@ def run_validation(paddle: str, kh: float, out_root="runs/validation_waves", thr
     result = {"paddle": paddle, "kh": kh, "depth": depth, "dx": case.resolution.dx,
               "target_height": wm.wave_height, "period_target": wm.period,
               "height_ratio": m["height"] / wm.wave_height, "period_ratio": m["period"] / wm.period,
+              "first_harmonic_ratio": m["first_harmonic_height"] / wm.wave_height,
+              "order": wm.order,
               "integrator": case.time.integrator, "precision": case.physics.precision,
               "extra_overrides": list(extra_overrides), "particles": summary.particles, "steps": summary.steps, "wall_time_s": wall,
               "particle_steps_per_s": summary.particle_steps_per_second, **m}

@@ -44,3 +44,54 @@ def zero_upcrossing_waves(t, eta, t_start=-np.inf, t_end=np.inf) -> WaveStatisti
         return WaveStatistics(np.nan, np.nan, 0, heights, periods)
     return WaveStatistics(float(heights.mean()), float(periods.mean()), int(heights.size),
                           heights, periods)
+
+
+def harmonic_amplitudes(t, eta, period: float, t_start: float, n_periods: int,
+                        harmonics: int = 2) -> np.ndarray:
+    """Complex amplitudes c_n of eta(t) = mean + sum_n Re{c_n exp(-i n w t)}, n = 1..harmonics,
+    by least squares over ``n_periods`` whole periods from ``t_start`` (NaN samples dropped).
+
+    With this sign convention a wave travelling towards +x, Re{A exp(i(k x - w t))}, has
+    c_1(x) = A exp(i k x) at a gauge at x.
+    """
+    t = np.asarray(t, dtype=float)
+    eta = np.asarray(eta, dtype=float)
+    keep = (t >= t_start) & (t <= t_start + n_periods * period) & np.isfinite(eta)
+    t, eta = t[keep], eta[keep]
+    w = 2.0 * np.pi / period
+    cols = [np.ones_like(t)]
+    for n in range(1, harmonics + 1):
+        cols += [np.cos(n * w * t), np.sin(n * w * t)]
+    coef, *_ = np.linalg.lstsq(np.stack(cols, axis=1), eta, rcond=None)
+    return coef[1::2] + 1j * coef[2::2]
+
+
+def bound_and_free(x, c2, k_bound: float, k_free: float) -> tuple[complex, complex, float]:
+    """Split second-harmonic amplitudes c2(x) measured at gauges x into a bound wave travelling at
+    2k and a free one at k_free: c2(x) = B exp(i k_bound x) + F exp(i k_free x), least squares.
+
+    Returns (B, F, residual rms). The two are told apart by their phase drift over the gauges:
+    the gauges should span a good part of the beat length 2 pi / (k_free - k_bound).
+    """
+    x = np.asarray(x, dtype=float)
+    m = np.stack([np.exp(1j * k_bound * x), np.exp(1j * k_free * x)], axis=1)
+    sol, *_ = np.linalg.lstsq(m, np.asarray(c2), rcond=None)
+    resid = float(np.sqrt(np.mean(np.abs(m @ sol - c2) ** 2)))
+    return complex(sol[0]), complex(sol[1]), resid
+
+
+def free_second_harmonic(x, c1, c2, k_free: float) -> tuple[complex, complex, float]:
+    """Split second-harmonic amplitudes into a bound part that follows the local first harmonic
+    and a free wave: c2(x) = beta c1(x)^2 + F exp(i k_free x), least squares over the gauges.
+
+    A bound harmonic is forced by the first harmonic where it stands, so it goes as c1^2 even where
+    a1 drifts along the flume (dissipation, a few per cent of reflection): a constant-amplitude
+    bound model (``bound_and_free``) would read that drift as a free wave. Returns
+    (beta, F, residual rms); the bound amplitude is |beta| a1^2.
+    """
+    x = np.asarray(x, dtype=float)
+    c1 = np.asarray(c1)
+    m = np.stack([c1 * c1, np.exp(1j * k_free * x)], axis=1)
+    sol, *_ = np.linalg.lstsq(m, np.asarray(c2), rcond=None)
+    resid = float(np.sqrt(np.mean(np.abs(m @ sol - c2) ** 2)))
+    return complex(sol[0]), complex(sol[1]), resid

@@ -1,0 +1,64 @@
+"""Gauge-record analysis: zero up-crossing waves, harmonic amplitudes, bound/free separation."""
+
+import numpy as np
+import pytest
+
+from pysphysics import waves
+from pysphysics.post.wave_analysis import (bound_and_free, free_second_harmonic,
+                                           harmonic_amplitudes, zero_upcrossing_waves)
+
+
+def test_zero_upcrossing_ignores_a_bound_harmonic():
+    t = np.linspace(0, 10, 4001)
+    w = 2 * np.pi / 1.25
+    eta = 0.1 + 0.02 * np.cos(w * t) + 0.005 * np.cos(2 * w * t)
+    stats = zero_upcrossing_waves(t, eta, 1.0, 9.0)
+    assert stats.height == pytest.approx(0.04, rel=1e-3)
+    assert stats.period == pytest.approx(1.25, rel=1e-3)
+
+
+def test_harmonic_amplitudes_of_a_travelling_wave():
+    period, k = 1.6, 3.0
+    w = 2 * np.pi / period
+    t = np.arange(0, 12, 0.02)
+    rng = np.random.default_rng(1)
+    for x in (0.0, 0.37, 1.2):
+        eta = (0.2 + 0.02 * np.cos(k * x - w * t + 0.3) + 0.004 * np.cos(2 * (k * x - w * t) - 1.0)
+               + 1e-4 * rng.standard_normal(t.size))
+        c = harmonic_amplitudes(t, eta, period, 2.0, 4)
+        assert c[0] == pytest.approx(0.02 * np.exp(1j * (k * x + 0.3)), abs=3e-5)
+        assert c[1] == pytest.approx(0.004 * np.exp(1j * (2 * k * x - 1.0)), abs=3e-5)
+
+
+def test_bound_and_free_separates_two_second_harmonics():
+    h, period = 0.2, waves.period_from_kh(0.5, 0.2)
+    k, k_free = 0.5 / h, waves.wavenumber(period / 2, h)
+    beat = 2 * np.pi / (k_free - 2 * k)
+    x = np.linspace(0.6, 0.6 + beat / 4, 9)
+    bound, free = 0.003 * np.exp(0.4j), 0.0015 * np.exp(-2.0j)
+    c2 = bound * np.exp(2j * k * x) + free * np.exp(1j * k_free * x)
+    b, f, resid = bound_and_free(x, c2, 2 * k, k_free)
+    assert b == pytest.approx(bound, abs=1e-12) and f == pytest.approx(free, abs=1e-12)
+    assert resid < 1e-12
+    # noise of 1.5e-4 per component at each gauge (5 % of the bound wave): a quarter of a beat
+    # separates the two to about twice that
+    rng = np.random.default_rng(3)
+    noisy = c2 + 1.5e-4 * (rng.standard_normal(x.size) + 1j * rng.standard_normal(x.size))
+    b, f, resid = bound_and_free(x, noisy, 2 * k, k_free)
+    assert abs(b - bound) < 4.5e-4 and abs(f - free) < 4.5e-4 and resid > 0
+
+
+def test_free_second_harmonic_follows_a_drifting_first_harmonic():
+    """A first harmonic that decays along the flume, with its bound harmonic, and a free wave: the
+    local-bound split recovers the free wave where a constant-bound split cannot."""
+    h, period = 0.2, waves.period_from_kh(0.5, 0.2)
+    k, k_free = 0.5 / h, waves.wavenumber(period / 2, h)
+    x = np.linspace(0.6, 2.9, 9)
+    c1 = 0.014 * np.exp(-0.12 * x) * np.exp(1j * k * x)
+    beta, free = 15.0 * np.exp(0.2j), 0.0004 * np.exp(1.1j)
+    c2 = beta * c1 ** 2 + free * np.exp(1j * k_free * x)
+    b, f, resid = free_second_harmonic(x, c1, c2, k_free)
+    assert b == pytest.approx(beta, rel=1e-9) and f == pytest.approx(free, rel=1e-9)
+    assert resid < 1e-12
+    _, f_const, _ = bound_and_free(x, c2, 2 * k, k_free)
+    assert abs(f_const - free) > 0.5 * abs(free)
