@@ -429,6 +429,12 @@ def restore_state(setup: Setup, arrays: dict, meta: dict, saved_case: dict, run_
     now = _physics_of(setup.case.to_dict())
     then = _physics_of(saved_case)
     changed = sorted(f"{a}.{b}" for a, b in set(now) | set(then) if now.get((a, b)) != then.get((a, b)))
+    newer = sorted(f"{a}.{b}" for a, b in set(now) - set(then))
+    if newer and len(newer) == len(changed):
+        raise CheckpointError(
+            f"the checkpoint in {run_dir} was written by an older pysphysics, before "
+            f"{', '.join(newer)} existed: this version would not continue the same run; rerun the "
+            f"case, or continue it with the version that wrote it")
     if changed:
         raise CheckpointError(
             f"the case differs from the one that wrote the checkpoint in {run_dir} in "

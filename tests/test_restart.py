@@ -109,6 +109,20 @@ def test_restart_refuses_a_changed_case_and_a_missing_checkpoint(repo, tmp_path,
     assert rc == 2 and "resolution.dx" in capsys.readouterr().err
 
 
+def test_restart_of_an_older_versions_checkpoint_names_the_new_keys(repo, tmp_path, capsys):
+    case_file = str(repo / "cases" / "dambreak_2d.toml")
+    assert main(["run", case_file, "--end-time", "0.02", "--out", str(tmp_path)] +
+                sum([["--set", c] for c in COARSE], [])) == 0
+    arrays, meta = ckpt.read_checkpoint(tmp_path)
+    del meta["case"]["gauges"]["surface_walls"]  # as written before the key existed
+    meta.pop("format")
+    ckpt.write_checkpoint(tmp_path, arrays, meta)
+    assert main(["run", case_file, "--restart", str(tmp_path)] +
+                sum([["--set", c] for c in COARSE], [])) == 2
+    err = capsys.readouterr().err
+    assert "older pysphysics" in err and "gauges.surface_walls" in err
+
+
 def test_run_directory_is_not_clobbered(repo, tmp_path, capsys):
     case_file = str(repo / "cases" / "dambreak_2d.toml")
     args = ["run", case_file, "--end-time", "0.01", "--out", str(tmp_path), "--set", COARSE[0]]
