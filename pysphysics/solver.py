@@ -161,13 +161,13 @@ class Simulation:
         """One step, shortened so that it ends exactly at ``until`` when that is near."""
         remaining = until - self.time
         # A step that would overshoot ends at `until`; one that would leave a sliver splits it.
-        self._dt_cap = math.inf
+        # The estimate is the last step, which may itself have been cut short (just after an
+        # output time), so `until` always caps the step: the stable step can be the larger.
+        self._dt_cap = remaining
         t0 = _time.perf_counter()
         self._snapshot()
         est = self._last_dt
-        if remaining <= est:
-            self._dt_cap = remaining
-        elif remaining < 2.0 * est:
+        if remaining > est and remaining < 2.0 * est:
             self._dt_cap = 0.5 * remaining
         dt = self.integrator.step(self)
         if self.damping is not None:

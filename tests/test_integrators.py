@@ -58,3 +58,22 @@ def test_integrators_agree(repo, other):
     _, _, d_sym, _ = run(repo, "symplectic")
     _, _, d_other, _ = run(repo, other)
     np.testing.assert_allclose(d_other, d_sym, rtol=0.05, atol=1e-3)
+
+
+@pytest.mark.parametrize("integrator", ["symplectic", "leapfrog", "verlet"])
+def test_a_step_after_a_cut_short_one_still_ends_on_its_target(repo, integrator):
+    """After a tiny step (one cut to land on an output time), the next target is far beyond twice
+    that step but closer than a stable step: the step must still end exactly on it (a restarted
+    run overshot its end time by 1 % of a step this way)."""
+    from pysphysics.runner import build
+
+    sim = build(load_case(repo / "cases" / "dambreak_2d.toml",
+                          ["resolution.dx=0.05", f"time.integrator={integrator}"])).simulation
+    sim.advance(sim.time + 1e-3)
+    stable = sim._last_dt
+    t = sim.time + 1e-8
+    sim.advance(t)
+    assert sim.time == t
+    target = sim.time + 0.5 * stable
+    sim.advance(target)
+    assert sim.time == target
