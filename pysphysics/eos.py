@@ -26,15 +26,27 @@ def tait_b(rho0: float, c0: float, gamma: float) -> float:
 
 
 @njit(**INLINE)
+def _power(x, gamma):
+    """x^gamma; for the usual gamma = 7 as products, which vectorise (pow does not)."""
+    if gamma == 7.0:
+        x3 = x * x * x
+        return x3 * x3 * x
+    return x ** gamma
+
+
+@njit(**INLINE)
 def tait_pressure(rho, rho0, b, gamma):
     """p = B [(rho/rho0)^gamma - 1] (Pa)."""
-    return b * ((rho / rho0) ** gamma - 1.0)
+    return b * (_power(rho / rho0, gamma) - 1.0)
 
 
 @njit(**INLINE)
 def tait_sound_speed(rho, rho0, c0, gamma):
     """c = c0 (rho/rho0)^((gamma - 1)/2) (m/s)."""
-    return c0 * (rho / rho0) ** (0.5 * (gamma - 1.0))
+    x = rho / rho0
+    if gamma == 7.0:
+        return c0 * x * x * x
+    return c0 * x ** (0.5 * (gamma - 1.0))
 
 
 def tait_density(p, rho0: float, b: float, gamma: float):
@@ -55,21 +67,7 @@ def hydrostatic_density(depth, rho0: float, b: float, gamma: float, g: float):
 
 @njit(**PARALLEL)
 def update_pressure_terms(rho, rho0, b, gamma, c0, p, p_over_rho2, sound):
-    """Per-particle EOS pass before the pair loop: p, p/rho^2 and the sound speed c.
-
-    For the usual gamma = 7 the powers are products, (rho/rho0)^3 and its square times rho/rho0,
-    which vectorise (two calls of pow per particle do not); other exponents call pow.
-    """
-    if gamma == 7.0:
-        for i in prange(rho.size):
-            r = rho[i]
-            x = r / rho0
-            x3 = x * x * x
-            pi = b * (x3 * x3 * x - 1.0)
-            p[i] = pi
-            p_over_rho2[i] = pi / (r * r)
-            sound[i] = c0 * x3
-        return
+    """Per-particle EOS pass before the pair loop: p, p/rho^2 and the sound speed c."""
     for i in prange(rho.size):
         r = rho[i]
         pi = tait_pressure(r, rho0, b, gamma)

@@ -40,3 +40,19 @@ def test_hydrostatic_density_matches_reference_profile(refdata):
         np.testing.assert_allclose(rho / rho0, table[col_rho], rtol=2e-5)
         p = tait_pressure(rho, rho0, b, gamma) / (rho0 * g * H)
         np.testing.assert_allclose(p, table[col_p], atol=2e-5)
+
+
+@pytest.mark.parametrize("gamma", [7.0, 7.5, 1.4])
+def test_eos_pass_matches_the_tait_law(gamma):
+    """The per-particle pass (products for gamma = 7, pow otherwise) against numpy's powers."""
+    from pysphysics.eos import update_pressure_terms
+
+    rho0, c0 = 1000.0, 20.0
+    b = tait_b(rho0, c0, gamma)
+    rho = rho0 * (1.0 + np.linspace(-0.02, 0.03, 1001))
+    p, pr2, c = np.zeros_like(rho), np.zeros_like(rho), np.zeros_like(rho)
+    update_pressure_terms(rho, rho0, b, gamma, c0, p, pr2, c)
+    expected = b * ((rho / rho0) ** gamma - 1.0)
+    np.testing.assert_allclose(p, expected, rtol=1e-12, atol=1e-12 * b)
+    np.testing.assert_allclose(pr2, expected / rho ** 2, rtol=1e-12, atol=1e-12 * b / rho0 ** 2)
+    np.testing.assert_allclose(c, c0 * (rho / rho0) ** (0.5 * (gamma - 1.0)), rtol=1e-13)
