@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 
 
-
 def add_arrays(x, seen: dict, depth: int = 0) -> dict:
     """Record in ``seen`` (id of the owning array -> bytes) the numpy arrays in ``x``: an array, a
     dict/list/tuple of them or (at the top level) the attributes of an object. A view counts once,

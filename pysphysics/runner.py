@@ -94,9 +94,9 @@ def wavemaker(case) -> tuple[object, dict]:
             second_angle = second / (depth + d)
         signal = RegularSignal(amplitude, wm.period, wm.ramp_periods * wm.period,
                                second_angle.imag, second_angle.real)
-        second = abs(second)
         info.update(period=wm.period, kh=kh, wavelength=2 * math.pi / k, stroke=stroke,
-                    target_height=height, transfer_function=ratio, second_order_amplitude=second,
+                    target_height=height, transfer_function=ratio,
+                    second_order_amplitude=abs(second),
                     amplitude=amplitude)
     if wm.paddle == "piston":
         motion = Piston(signal)

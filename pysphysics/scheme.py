@@ -198,11 +198,10 @@ class Scheme:
         scalars, hydro = self._loop_constants
         common = (particles.n_fluid, cells.cell, cells.ncell, cells.reach, cells.fluid_start,
                   cells.boundary_start, *scalars, hydro)
-        dtype = PRECISIONS[self.precision]
-        volume = _NO_VOLUME.astype(dtype)
+        volume = _NO_VOLUME[self.precision]
         if self.diffusion != "none":  # m/rho in the loop's precision, read by diffusion only
             volume = np.divide(particles.mass, particles.rho, casting="same_kind",
-                               out=self._array("volume", (particles.n,), dtype))
+                               out=self._array("volume", (particles.n,), volume.dtype))
         if self.precision == "float64":
             self._loop(particles.pos, particles.vel, particles.rho, particles.mass, volume,
                        p_over_rho2, sound, *common, sps, gravity, drho, acc, visc_max)
@@ -234,7 +233,7 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
     Writes ``drho[i]`` for every particle, ``acc[:, i]`` (gravity included) for fluid particles and
     ``visc_max[i] = max_j |v_ij . r_ij| / (r_ij^2 + eta^2)`` for the viscous time-step condition.
     ``volume`` = m/rho per particle, read only by density diffusion (else a placeholder).
-    One division and one square root per pair: the float64 loop is bound by that unit.
+    One division and one square root per pair (``pair_reciprocals``).
     """
     kernel_id = literally(kernel_id)
     viscosity_id = literally(viscosity_id)
@@ -354,7 +353,7 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
 DENSITY_FILTERS = ("none", "shepard", "mls")
 PRECISIONS = {"float64": np.float64, "float32": np.float32}
 _NO_SPS = np.zeros((6, 1))  # placeholder argument when the SPS term is not in the loop
-_NO_VOLUME = np.zeros(1)  # likewise for m/rho without density diffusion
+_NO_VOLUME = {name: np.zeros(1, dt) for name, dt in PRECISIONS.items()}  # m/rho, no diffusion
 
 
 @njit(**PARALLEL)

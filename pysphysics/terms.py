@@ -53,8 +53,8 @@ def artificial_viscosity(vdotr, inv_r2e, inv_rho_sum, h, c_i, c_j, alpha, beta):
 def pair_reciprocals(r2e, rho_sum):
     """1/(r^2 + eta^2), 1/(rho_i + rho_j) and 1/((r^2 + eta^2)(rho_i + rho_j)) from one division.
 
-    The float64 pair loop is bound by the divide and square-root unit: the viscous terms need both
-    reciprocals, and 1/(a b) times b or a gives each of them for the price of one division.
+    The viscous terms need both reciprocals, and 1/(a b) times b or a gives each of them for the
+    price of one division (divisions were 3 of the 4 divide/sqrt instructions per pair before).
     """
     both = real(r2e, 1.0) / (r2e * rho_sum)
     return both * rho_sum, both * r2e, both
