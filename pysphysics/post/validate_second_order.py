@@ -23,8 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.gauges import SURFACE_FILE, read_gauges
-from .validate_waves import validation_overrides
+from .validate_waves import gauge_windows, validation_overrides
 from .wave_analysis import bound_and_free, free_second_harmonic, harmonic_amplitudes
 
 PERIODS = 3
@@ -46,9 +45,9 @@ def run(paddle: str, order: int, out_root="runs/second_order", threads=None, ext
     beat = 2 * np.pi / (k_free - 2 * k)
     ov = validation_overrides(paddle, kh, SETTINGS["dx"], SETTINGS["depth_particles"],
                               SETTINGS["height_particles"], stretch=BEAT_FRACTION * beat * k / (2 * np.pi),
-                              gap=0.5, damping=0.75, n_gauges=9, measure_periods=PERIODS)
-    ov = [o.replace(f"case.name=waves_{paddle}_kh{kh:g}", f"case.name={paddle}_order{order}")
-          for o in ov] + [f"wavemaker.order={order}", *extra]
+                              gap=0.5, damping=0.75, n_gauges=9, measure_periods=PERIODS,
+                              name=f"{paddle}_order{order}")
+    ov += [f"wavemaker.order={order}", *extra]
     case = load_case(root / "cases" / f"wavetank_{paddle}.toml", ov)
     run_dir = Path(out_root) / case.case.name
     summary = run_case(case, out=run_dir, threads=threads, overwrite=True)
@@ -56,19 +55,17 @@ def run(paddle: str, order: int, out_root="runs/second_order", threads=None, ext
 
 
 def analyse(run_dir, paddle, order, case, summary=None) -> dict:
-    from ..waves import group_velocity, second_order_paddle, stokes2_b2, wavenumber
+    from ..waves import second_order_paddle, stokes2_b2, wavenumber
 
     wm, h = case.wavemaker, case.wavetank.depth
     period, height = wm.period, wm.wave_height
     k = float(wavenumber(period, h))
     k_free = float(wavenumber(period / 2, h))
-    cg = float(group_velocity(period, h))
-    series = read_gauges(Path(run_dir) / "gauges" / SURFACE_FILE)
+    time, windows = gauge_windows(run_dir, h, period, wm.ramp_periods * period,
+                                  case.fluid.gravity)
     xs, c1, c2 = [], [], []
-    for name, eta in series.columns.items():
-        x = float(name.rsplit("=", 1)[1])
-        t0 = wm.ramp_periods * period + x / cg + period
-        c = harmonic_amplitudes(series.time, eta, period, t0, PERIODS)
+    for x, t0, eta in windows:
+        c = harmonic_amplitudes(time, eta, period, t0, PERIODS)
         xs.append(x)
         c1.append(c[0])
         c2.append(c[1])

@@ -39,11 +39,11 @@ DOCUMENTED_RUNS = {2.0: (40, ()), 1.0: (40, FAST), 0.5: (30, FAST)}
 def validation_overrides(paddle: str, kh: float, dx: float = 0.005, depth_particles: int = 40,
                          height_particles: int = 10, g: float = 9.81, stretch: float = 0.25,
                          gap: float = 1.0, damping: float = 1.0, n_gauges: int = 5,
-                         measure_periods: float = MEASURE_PERIODS) -> list[str]:
+                         measure_periods: float = MEASURE_PERIODS, name: str = "") -> list[str]:
     """``--set`` overrides of ``cases/wavetank_<paddle>.toml`` that build the validation flume:
     gauges over ``stretch`` wavelengths from 3 h, then ``gap`` wavelengths to a damping zone
     ``damping`` wavelengths long; the run lasts until ``measure_periods`` waves after the ramped
-    train has passed the last gauge."""
+    train has passed the last gauge. ``name``: the case name (default waves_<paddle>_kh<kh>)."""
     from ..waves import group_velocity, period_from_kh
 
     h = depth_particles * dx
@@ -59,7 +59,7 @@ def validation_overrides(paddle: str, kh: float, dx: float = 0.005, depth_partic
     end = ramp * period + last / cg + (measure_periods + 2.5) * period
     gauges = np.linspace(first, last, n_gauges)
     return [
-        f"case.name=waves_{paddle}_kh{kh:g}", f"case.end_time={end:.4f}",
+        f"case.name={name or f'waves_{paddle}_kh{kh:g}'}", f"case.end_time={end:.4f}",
         f"wavetank.length={length:.4f}", f"wavetank.depth={h:.6g}",
         f"wavetank.tank_height={2 * h:.6g}", "wavetank.beach_slope=0.0",
         f"wavetank.damping_length={damping:.4f}",
@@ -72,21 +72,30 @@ def validation_overrides(paddle: str, kh: float, dx: float = 0.005, depth_partic
     ]
 
 
-def measure(run_dir, depth: float, period: float, ramp_time: float, g: float = 9.81) -> dict:
-    """Mean height and period at every surface gauge of a run (see module docstring)."""
+def gauge_windows(run_dir, depth: float, period: float, ramp_time: float, g: float = 9.81):
+    """(time, [(x, t0, eta)]) of a run's surface gauges, t0 the start of each gauge's measuring
+    window: one period after the end of the ramp, travelling at the group velocity, reaches it."""
     from ..waves import group_velocity
 
     series = read_gauges(Path(run_dir) / "gauges" / SURFACE_FILE)
     cg = float(group_velocity(period, depth, g))
-    gauges = []
+    out = []
     for name, eta in series.columns.items():
         x = float(name.rsplit("=", 1)[1])
-        t0 = ramp_time + x / cg + period
-        stats = zero_upcrossing_waves(series.time, eta, t0)
+        out.append((x, ramp_time + x / cg + period, eta))
+    return series.time, out
+
+
+def measure(run_dir, depth: float, period: float, ramp_time: float, g: float = 9.81) -> dict:
+    """Mean height and period at every surface gauge of a run (see module docstring)."""
+    time, windows = gauge_windows(run_dir, depth, period, ramp_time, g)
+    gauges = []
+    for x, t0, eta in windows:
+        stats = zero_upcrossing_waves(time, eta, t0)
         heights = stats.heights[:MEASURE_PERIODS]  # the first 4 complete waves after t0
         periods = stats.periods[:MEASURE_PERIODS]
         # what linear theory predicts is the first harmonic: 2 |c1| over the same 4 periods
-        c = harmonic_amplitudes(series.time, eta, period, t0, MEASURE_PERIODS, harmonics=3)
+        c = harmonic_amplitudes(time, eta, period, t0, MEASURE_PERIODS, harmonics=3)
         gauges.append({"x": x, "t_start": t0, "height": float(np.mean(heights)),
                        "period": float(np.mean(periods)), "waves": int(heights.size),
                        "first_harmonic_height": float(2 * abs(c[0])),

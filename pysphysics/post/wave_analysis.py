@@ -74,10 +74,7 @@ def bound_and_free(x, c2, k_bound: float, k_free: float) -> tuple[complex, compl
     the gauges should span a good part of the beat length 2 pi / (k_free - k_bound).
     """
     x = np.asarray(x, dtype=float)
-    m = np.stack([np.exp(1j * k_bound * x), np.exp(1j * k_free * x)], axis=1)
-    sol, *_ = np.linalg.lstsq(m, np.asarray(c2), rcond=None)
-    resid = float(np.sqrt(np.mean(np.abs(m @ sol - c2) ** 2)))
-    return complex(sol[0]), complex(sol[1]), resid
+    return _two_wave_fit(np.exp(1j * k_bound * x), np.exp(1j * k_free * x), c2)
 
 
 def free_second_harmonic(x, c1, c2, k_free: float) -> tuple[complex, complex, float]:
@@ -89,9 +86,14 @@ def free_second_harmonic(x, c1, c2, k_free: float) -> tuple[complex, complex, fl
     bound model (``bound_and_free``) would read that drift as a free wave. Returns
     (beta, F, residual rms); the bound amplitude is |beta| a1^2.
     """
-    x = np.asarray(x, dtype=float)
     c1 = np.asarray(c1)
-    m = np.stack([c1 * c1, np.exp(1j * k_free * x)], axis=1)
-    sol, *_ = np.linalg.lstsq(m, np.asarray(c2), rcond=None)
+    return _two_wave_fit(c1 * c1, np.exp(1j * k_free * np.asarray(x, dtype=float)), c2)
+
+
+def _two_wave_fit(bound_shape, free_shape, c2) -> tuple[complex, complex, float]:
+    """Least squares c2 = a bound_shape + b free_shape: (a, b, residual rms)."""
+    m = np.stack([bound_shape, free_shape], axis=1)
+    c2 = np.asarray(c2)
+    sol, *_ = np.linalg.lstsq(m, c2, rcond=None)
     resid = float(np.sqrt(np.mean(np.abs(m @ sol - c2) ** 2)))
     return complex(sol[0]), complex(sol[1]), resid
