@@ -22,7 +22,7 @@ from functools import cached_property
 import numpy as np
 from numba import get_num_threads, literally, njit, prange
 
-from .jit import GUARD, PARALLEL, SERIAL, Specialised, fmax, real
+from .jit import GUARD, INLINE, PARALLEL, SERIAL, Specialised, fmax, real
 from .kernels import KERNELS, kernel_gradient, kernel_normalisation, kernel_value, support_radius
 from .neighbours import cell_coords, row_range
 from .terms import (ARTIFICIAL_VISCOSITY, DENSITY_DIFFUSIONS, FOURTAKAS, LAMINAR_SPS,
@@ -235,6 +235,20 @@ class Scheme:
             np.copyto(dst, src)
 
 
+@njit(**INLINE)
+def _separation(xi, yi, zi, x, y, z, j, dim, h):
+    """r_ij = r_i - r_j and r_ij^2 in the pair loop's precision (``dy`` = 0 in 2D). The float64
+    positions are differenced first: exact far from the origin even in float32."""
+    dx = real(h, xi - x[j])
+    dy = real(h, 0.0)
+    dz = real(h, zi - z[j])
+    r2 = dx * dx + dz * dz
+    if dim == 3:
+        dy = real(h, yi - y[j])
+        r2 += dy * dy
+    return dx, dy, dz, r2
+
+
 @njit(**PARALLEL)
 def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, volume, p_over_rho2,
                sound, n_fluid, wall_blocks, nthreads, cell, ncell, reach, fluid_start,
@@ -244,7 +258,11 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
     """Fused gather loop: one pass over the neighbours of every particle, no atomics.
 
     Writes ``drho[i]`` for every particle, ``acc[:, i]`` (gravity included) for fluid particles and
-    ``visc_max[i] = max_j |v_ij . r_ij| / (r_ij^2 + eta^2)`` for the viscous time-step condition.
+    ``visc_max[i] = max_j |v_ij . r_ij| / (r_ij^2 + eta^2)`` for the viscous time-step condition,
+    for fluid particles; walls get 0, since |w| of a wall-fluid pair is symmetric and already in
+    the fluid particle's maximum. Walls evaluate only the continuity term (nothing else of theirs
+    is used), and a wall whose cell has no fluid in reach lets the walls after it in that cell
+    skip the search.
     ``volume`` = m/rho per particle, read only by density diffusion (else a placeholder).
     ``wall_blocks``: 1 when wall particles gather from the fluid (their continuity equation), 0
     when the wall model sets their density (``drho`` and ``visc_max`` of walls are then 0).
@@ -277,6 +295,7 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
     nchunks = (n + CHUNK - 1) // CHUNK
     for t in prange(nthreads):
         for chunk in range(t, nchunks, nthreads):
+            dry_cell = -1
             for i in range(chunk * CHUNK, min(chunk * CHUNK + CHUNK, n)):
                 xi = x[i]
                 yi = y[i]
@@ -294,22 +313,36 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
                 ay = zero
                 az = zero
                 vmax = zero
-                nblocks = 2 if i < n_fluid else wall_blocks
-                for blk in range(nblocks):
+                if i >= n_fluid:
+                    # A wall particle needs only d rho/dt: its acceleration is not used, the
+                    # diffusion skips walls, and each wall-fluid pair's |w| for the time step is
+                    # the one its fluid particle finds when it gathers from the walls. No
+                    # division per pair (3D dam-break evaluation x1.19, benchmarks/NOTES.md).
+                    if wall_blocks and cell[i] != dry_cell:
+                        wet = False
+                        for row in range(nrows):
+                            j0, j1 = row_range(cc, row, ncell, dim, fluid_start, reach)
+                            for j in range(np.uint64(j0), np.uint64(j1)):
+                                dx, dy, dz, r2 = _separation(xi, yi, zi, x, y, z, j, dim, h)
+                                vdotr = (vxi - vx[j]) * dx + (vzi - vz[j]) * dz
+                                if dim == 3:
+                                    vdotr += (vyi - vy[j]) * dy
+                                f = kernel_gradient(kernel_id, np.sqrt(r2) * inv_h, kernel_alpha, h)
+                                ar += continuity_term(mass[j] * f, vdotr)
+                            wet = wet or j1 > j0
+                        if not wet:  # no fluid near this cell: skip its other walls' rows
+                            dry_cell = cell[i]
+                    drho[i] = ar
+                    visc_max[i] = zero
+                    continue
+                for blk in range(2):
                     start = fluid_start if blk == 0 else boundary_start
                     # Density diffusion acts between fluid particles only (not on or from walls).
                     dd = minus_two_dhc0 if (blk == 0 and i < n_fluid) else zero
                     for row in range(nrows):
                         j0, j1 = row_range(cc, row, ncell, dim, start, reach)
                         for j in range(np.uint64(j0), np.uint64(j1)):
-                            # Differences of the float64 positions, then the loop's precision: exact
-                            # far from the origin even in float32.
-                            dx = real(h, xi - x[j])
-                            dz = real(h, zi - z[j])
-                            r2 = dx * dx + dz * dz
-                            if dim == 3:
-                                dy = real(h, yi - y[j])
-                                r2 += dy * dy
+                            dx, dy, dz, r2 = _separation(xi, yi, zi, x, y, z, j, dim, h)
                             # Branch-free: the clamped kernel gradient is zero outside the support
                             # and zeroes every term (25 % faster than a masked body in float64).
                             q = np.sqrt(r2) * inv_h

@@ -82,3 +82,15 @@ def rates(pos, vel, rho, mass, pressure, sound, n_fluid, h, kernel, alpha, beta,
         acc = acc + np.sum(np.where(use[:, :, None], term, 0.0), axis=1)
     acc = acc + np.asarray(gravity)[None, :]
     return drho, acc[:n_fluid]
+
+
+def viscous_maximum(pos, vel, n_fluid, h, radius):
+    """max over the pairs the loop visits (not wall-wall, r < radius) of |v_ij.r_ij| / (r^2 + eta^2)."""
+    n = pos.shape[0]
+    rij = pos[:, None, :] - pos[None, :, :]
+    w = np.abs(np.sum((vel[:, None, :] - vel[None, :, :]) * rij, axis=2)) / (
+        np.sum(rij * rij, axis=2) + 0.01 * h * h)
+    is_fluid = np.arange(n) < n_fluid
+    use = (is_fluid[:, None] | is_fluid[None, :]) & (np.linalg.norm(rij, axis=2) < radius)
+    np.fill_diagonal(use, False)
+    return w[use].max()

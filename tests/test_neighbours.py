@@ -81,6 +81,10 @@ def test_pair_loop_equals_naive_rates(dim, kernel, diffusion):
     np.testing.assert_allclose(acc[:, : ps.n_fluid].T, ref_acc, rtol=1e-9,
                                atol=1e-9 * np.abs(ref_acc).max())
     assert np.abs(ref_drho).max() > 0 and np.abs(ref_acc - g).max() > 0.1
+    # The viscous time-step maximum: walls leave it to the fluid side of each wall-fluid pair.
+    ref_vmax = naive.viscous_maximum(ps.pos.T, ps.vel.T, ps.n_fluid, h, scheme.support)
+    assert vmax.max() == pytest.approx(ref_vmax, rel=1e-12) and ref_vmax > 0
+    assert np.all(vmax[ps.n_fluid:] == 0.0)
 
 
 @pytest.mark.parametrize("dim", [2, 3])
