@@ -249,6 +249,52 @@ def _separation(xi, yi, zi, x, y, z, j, dim, h):
     return dx, dy, dz, r2
 
 
+@njit(**SERIAL)
+def wall_continuity_rates(kernel_id, dim, lo, hi, wall_blocks, x, y, z, vx, vy, vz, mass, cell,
+                          ncell, reach, fluid_start, h, kernel_alpha, drho, visc_max):
+    """d rho_i/dt = sum_j m_j v_ij . grad_i W_ij over the fluid for wall particles lo..hi-1
+    (``wall_blocks`` 1), or 0 (0: the wall model sets their density); ``visc_max`` of walls is 0.
+
+    Of a wall particle's rates only d rho/dt is used (dynamic boundaries): its acceleration is
+    not, the density diffusion skips walls, and |v_ij . r_ij| / (r_ij^2 + eta^2) of a wall-fluid
+    pair is symmetric, so it is already in the fluid particle's maximum. So no pressure,
+    viscosity or division per pair. The walls of a cell are consecutive: once one finds no fluid
+    in its rows of cells, the others of that cell skip the search. A function of its own, called
+    once per chunk by :func:`pair_rates`: inlined there, numba's typing of the parallel loop took
+    7 s longer on a cold start; called once per particle, the calls cost 13 % of a 3D evaluation.
+    """
+    kernel_id = literally(kernel_id)
+    dim = literally(dim)
+    inv_h = real(h, 1.0) / h
+    nrows = (2 * reach + 1) ** (dim - 1)
+    dry_cell = -1
+    for i in range(lo, hi):
+        ar = real(h, 0.0)
+        visc_max[i] = ar
+        if wall_blocks and cell[i] != dry_cell:
+            xi = x[i]
+            yi = y[i]
+            zi = z[i]
+            vxi = vx[i]
+            vyi = vy[i]
+            vzi = vz[i]
+            cc = cell_coords(cell[i], ncell, dim)
+            wet = False
+            for row in range(nrows):
+                j0, j1 = row_range(cc, row, ncell, dim, fluid_start, reach)
+                for j in range(np.uint64(j0), np.uint64(j1)):
+                    dx, dy, dz, r2 = _separation(xi, yi, zi, x, y, z, j, dim, h)
+                    vdotr = (vxi - vx[j]) * dx + (vzi - vz[j]) * dz
+                    if dim == 3:
+                        vdotr += (vyi - vy[j]) * dy
+                    f = kernel_gradient(kernel_id, np.sqrt(r2) * inv_h, kernel_alpha, h)
+                    ar += continuity_term(mass[j] * f, vdotr)
+                wet = wet or j1 > j0
+            if not wet:
+                dry_cell = cell[i]
+        drho[i] = ar
+
+
 @njit(**PARALLEL)
 def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, volume, p_over_rho2,
                sound, n_fluid, wall_blocks, nthreads, cell, ncell, reach, fluid_start,
@@ -295,8 +341,13 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
     nchunks = (n + CHUNK - 1) // CHUNK
     for t in prange(nthreads):
         for chunk in range(t, nchunks, nthreads):
-            dry_cell = -1
-            for i in range(chunk * CHUNK, min(chunk * CHUNK + CHUNK, n)):
+            lo = chunk * CHUNK
+            hi = min(lo + CHUNK, n)
+            if hi > n_fluid:  # the chunk's walls
+                wall_continuity_rates(kernel_id, dim, max(lo, n_fluid), hi, wall_blocks, x, y, z,
+                                      vx, vy, vz, mass, cell, ncell, reach, fluid_start, h,
+                                      kernel_alpha, drho, visc_max)
+            for i in range(lo, min(hi, n_fluid)):
                 xi = x[i]
                 yi = y[i]
                 zi = z[i]
@@ -313,32 +364,10 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
                 ay = zero
                 az = zero
                 vmax = zero
-                if i >= n_fluid:
-                    # A wall particle needs only d rho/dt: its acceleration is not used, the
-                    # diffusion skips walls, and each wall-fluid pair's |w| for the time step is
-                    # the one its fluid particle finds when it gathers from the walls. No
-                    # division per pair (3D dam-break evaluation x1.19, benchmarks/NOTES.md).
-                    if wall_blocks and cell[i] != dry_cell:
-                        wet = False
-                        for row in range(nrows):
-                            j0, j1 = row_range(cc, row, ncell, dim, fluid_start, reach)
-                            for j in range(np.uint64(j0), np.uint64(j1)):
-                                dx, dy, dz, r2 = _separation(xi, yi, zi, x, y, z, j, dim, h)
-                                vdotr = (vxi - vx[j]) * dx + (vzi - vz[j]) * dz
-                                if dim == 3:
-                                    vdotr += (vyi - vy[j]) * dy
-                                f = kernel_gradient(kernel_id, np.sqrt(r2) * inv_h, kernel_alpha, h)
-                                ar += continuity_term(mass[j] * f, vdotr)
-                            wet = wet or j1 > j0
-                        if not wet:  # no fluid near this cell: skip its other walls' rows
-                            dry_cell = cell[i]
-                    drho[i] = ar
-                    visc_max[i] = zero
-                    continue
                 for blk in range(2):
                     start = fluid_start if blk == 0 else boundary_start
                     # Density diffusion acts between fluid particles only (not on or from walls).
-                    dd = minus_two_dhc0 if (blk == 0 and i < n_fluid) else zero
+                    dd = minus_two_dhc0 if blk == 0 else zero
                     for row in range(nrows):
                         j0, j1 = row_range(cc, row, ncell, dim, start, reach)
                         for j in range(np.uint64(j0), np.uint64(j1)):
@@ -399,11 +428,10 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
                                     az += mf * tyz * dy
                 drho[i] = ar
                 visc_max[i] = vmax
-                if i < n_fluid:
-                    acc[0, i] = ax + gravity[0]
-                    if dim == 3:
-                        acc[1, i] = ay + gravity[1]
-                    acc[dim - 1, i] = az + gravity[dim - 1]
+                acc[0, i] = ax + gravity[0]
+                if dim == 3:
+                    acc[1, i] = ay + gravity[1]
+                acc[dim - 1, i] = az + gravity[dim - 1]
 
 
 DENSITY_FILTERS = ("none", "shepard", "mls")
