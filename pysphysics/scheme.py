@@ -272,21 +272,15 @@ def wall_continuity_rates(kernel_id, dim, lo, hi, wall_blocks, x, y, z, vx, vy, 
         ar = real(h, 0.0)
         visc_max[i] = ar
         if wall_blocks and cell[i] != dry_cell:
-            xi = x[i]
-            yi = y[i]
-            zi = z[i]
-            vxi = vx[i]
-            vyi = vy[i]
-            vzi = vz[i]
             cc = cell_coords(cell[i], ncell, dim)
             wet = False
             for row in range(nrows):
                 j0, j1 = row_range(cc, row, ncell, dim, fluid_start, reach)
-                for j in range(np.uint64(j0), np.uint64(j1)):
-                    dx, dy, dz, r2 = _separation(xi, yi, zi, x, y, z, j, dim, h)
-                    vdotr = (vxi - vx[j]) * dx + (vzi - vz[j]) * dz
+                for j in range(np.uint64(j0), np.uint64(j1)):  # i's loads hoisted by the compiler
+                    dx, dy, dz, r2 = _separation(x[i], y[i], z[i], x, y, z, j, dim, h)
+                    vdotr = (vx[i] - vx[j]) * dx + (vz[i] - vz[j]) * dz
                     if dim == 3:
-                        vdotr += (vyi - vy[j]) * dy
+                        vdotr += (vy[i] - vy[j]) * dy
                     f = kernel_gradient(kernel_id, np.sqrt(r2) * inv_h, kernel_alpha, h)
                     ar += continuity_term(mass[j] * f, vdotr)
                 wet = wet or j1 > j0
