@@ -169,7 +169,7 @@ def _run(case, args) -> int:
         progress = _LazyProgress(end)
         observers.append(progress)
     print(f"pysphysics: running {args.case} to t = {end:g} s (the first run compiles the solver, "
-          "about 20 s; later runs load it from the cache)", file=sys.stderr)
+          "about 25 s; later runs load it from the cache)", file=sys.stderr)
     try:
         summary = run_case(case, out=args.out, threads=args.threads, observers=observers,
                            end_time=end, restart=args.restart, overwrite=args.overwrite)
