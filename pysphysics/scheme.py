@@ -299,10 +299,8 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
 
     Writes ``drho[i]`` for every particle, ``acc[:, i]`` (gravity included) for fluid particles and
     ``visc_max[i] = max_j |v_ij . r_ij| / (r_ij^2 + eta^2)`` for the viscous time-step condition,
-    for fluid particles; walls get 0, since |w| of a wall-fluid pair is symmetric and already in
-    the fluid particle's maximum. Walls evaluate only the continuity term (nothing else of theirs
-    is used), and a wall whose cell has no fluid in reach lets the walls after it in that cell
-    skip the search.
+    for fluid particles; the walls' ``drho`` (and ``visc_max`` = 0) come from
+    :func:`wall_continuity_rates`, called once per chunk.
     ``volume`` = m/rho per particle, read only by density diffusion (else a placeholder).
     ``wall_blocks``: 1 when wall particles gather from the fluid (their continuity equation), 0
     when the wall model sets their density (``drho`` and ``visc_max`` of walls are then 0).
