@@ -156,23 +156,92 @@ def main(argv=None) -> int:
     return _run(case, args)
 
 
+def restart_command(args, run_dir) -> str:
+    """The command that continues the run of ``args`` from its checkpoint in ``run_dir``: the same
+    case, the same ``--set`` overrides (the checkpoint holds the case they made), the same end."""
+    import shlex
+
+    words = ["pysphysics", "run", args.case]
+    for o in args.overrides:
+        words += ["--set", o]
+    words += ["--restart", str(run_dir)]
+    if args.end_time is not None:
+        words += ["--end-time", repr(args.end_time)]
+    return " ".join(shlex.quote(w) for w in words)
+
+
+def _run_options_error(args) -> str | None:
+    """Options of ``run`` that contradict each other or are out of range (checked before the run
+    announces itself)."""
+    from pathlib import Path
+
+    import numba
+
+    if args.threads is not None and not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:
+        return (f"--threads {args.threads}: expected 1..{numba.config.NUMBA_NUM_THREADS} (cores "
+                "available to numba)")
+    if args.restart is not None:
+        if args.overwrite:
+            return ("--overwrite and --restart contradict each other: --restart continues the run "
+                    f"in {args.restart}, --overwrite would replace it")
+        if args.out is not None and Path(args.out).resolve() != Path(args.restart).resolve():
+            return (f"--out {args.out} with --restart {args.restart}: a restart continues the run "
+                    "in its own directory (its frames, gauges and checkpoint are there); leave "
+                    "--out out, or copy the run directory first and restart the copy")
+    return None
+
+
+def _output_failure_message(e, args) -> str:
+    """What a user must know when a file could not be written: which file, the OS's reason, where
+    the run stopped, what is on disk to restart from (and only what is), the key that sets it."""
+    s = e.summary
+    f = s.failure or {}
+    lines = [f"error: could not write {e.error.filename or 'an output file'}: "
+             f"{e.error.strerror or e.error}. The run stopped at t = {s.simulated_time:.6g} s, "
+             f"step {s.steps}."]
+    if s.checkpoint_time is not None:
+        when = ("at the stop" if s.checkpoint_time == s.simulated_time
+                else f"at t = {s.checkpoint_time:.6g} s")
+        lines.append(f"The checkpoint {s.run_dir / 'checkpoint.npz'} holds the state {when}; once "
+                     f"there is space, continue with: {restart_command(args, s.run_dir)}")
+    else:
+        lines.append("No checkpoint could be written, so the run cannot be continued: free space "
+                     "and run it again (output.checkpoint_every = N writes a checkpoint every N "
+                     "frames during a run; 0 writes one only at the end).")
+    if "checkpoint_error" in f and s.checkpoint_time is not None:
+        lines.append(f"(A checkpoint at the stop could not be written: {f['checkpoint_error']}.)")
+    lines.append(f"The frames listed in {s.run_dir / 'particles.pvd'} stay readable.")
+    if not e.summary_written:
+        lines.append(f"{s.run_dir / 'summary.json'} could not be written either.")
+    return " ".join(lines)
+
+
 def _run(case, args) -> int:
     from .guards import GuardFailure
     from .io.checkpoint import CheckpointError
-    from .runner import RunDirectoryError, run_case
+    from .runner import OutputFailure, RunDirectoryError, run_case, run_directory
 
+    problem = _run_options_error(args)
+    if problem:
+        print(f"error: {problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     end = args.end_time if args.end_time is not None else case.case.end_time
+    run_dir = args.restart if args.restart is not None else run_directory(case, args.out)
     observers = []
     progress = None
     if sys.stderr.isatty():
         # The particle count is only known after the build; the bar picks it up on its first step.
         progress = _LazyProgress(end)
         observers.append(progress)
-    print(f"pysphysics: running {args.case} to t = {end:g} s (the first run compiles the solver, "
-          "about 25 s; later runs load it from the cache)", file=sys.stderr)
+
+    def announce():
+        print(f"pysphysics: running {args.case} to t = {end:g} s (the first run compiles the "
+              "solver, about 25 s; later runs load it from the cache)", file=sys.stderr)
+
     try:
         summary = run_case(case, out=args.out, threads=args.threads, observers=observers,
-                           end_time=end, restart=args.restart, overwrite=args.overwrite)
+                           end_time=end, restart=args.restart, overwrite=args.overwrite,
+                           restart_hint=restart_command(args, run_dir), announce=announce)
     except (RunDirectoryError, CheckpointError, ValueError) as e:  # ValueError: bad --threads
         print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -181,20 +250,23 @@ def _run(case, args) -> int:
             progress.close()
         print(f"error: the run stopped, guard '{e.check}' failed: {e}", file=sys.stderr)
         return e.exit_code
-    except OSError as e:
+    except OutputFailure as e:
+        if progress:
+            progress.close()
+        print(_output_failure_message(e, args), file=sys.stderr)
+        return EXIT_OUTPUT_FAILED
+    except OSError as e:  # before the run began: the log, the case copy
         if progress:
             progress.close()
         where = f" {e.filename}" if e.filename else ""
-        print(f"error: could not write{where}: {e.strerror or e}. The run stopped; the frames and "
-              "the checkpoint written before stay readable (restart with --restart once the "
-              "problem is fixed).", file=sys.stderr)
+        print(f"error: could not write{where}: {e.strerror or e}. The run did not start.",
+              file=sys.stderr)
         return EXIT_OUTPUT_FAILED
     if progress:
         progress.close()
     print(summary.text())
     if summary.outcome.startswith("interrupted"):
-        print(f"restart with: pysphysics run {args.case} --restart {summary.run_dir}",
-              file=sys.stderr)
+        print(f"restart with: {restart_command(args, summary.run_dir)}", file=sys.stderr)
         return EXIT_SIGTERM if "SIGTERM" in summary.outcome else EXIT_SIGINT
     return EXIT_OK
 

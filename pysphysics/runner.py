@@ -33,6 +33,7 @@ from .particles import ParticleSet
 from .scheme import Scheme
 from .guards import Bounds, Guards, GuardFailure
 from .io.checkpoint import CheckpointError, read_checkpoint, write_checkpoint
+from .io.files import LineFile, atomic_write_text
 from .solver import Simulation, TimeStepControl
 
 # Room above the tank walls for splashes before particles are clamped into the top cells (m, as a
@@ -268,8 +269,12 @@ def run_directory(case, out: str | os.PathLike | None = None) -> Path:
 
 
 def output_times(end_time: float, interval: float, start: float = 0.0):
+    """The output times after ``start`` up to ``end_time`` (always included), every ``interval``.
+
+    Each is rounded to 12 significant digits: ``3 * 0.05`` is 0.15000000000000002 in binary, and
+    the frames' times (the PVD's ``timestep``, the log) should read 0.15 as the user wrote it."""
     n = int(math.floor((end_time - start) / interval + 1e-9))
-    times = [start + k * interval for k in range(1, n + 1)]
+    times = [float(f"{start + k * interval:.12g}") for k in range(1, n + 1)]
     if not times or times[-1] < end_time - 1e-9 * max(1.0, end_time):
         times.append(end_time)
     return times
@@ -293,9 +298,7 @@ def environment_info(threads: int) -> dict:
 
 
 def write_json(path: Path, data: dict):
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=float) + "\n")
-    os.replace(tmp, path)
+    atomic_write_text(path, json.dumps(data, indent=2, default=float) + "\n")
 
 
 def fluid_outside_tank(setup: Setup) -> int:
@@ -345,10 +348,18 @@ class RunLog:
         self.path = path
         self.setup = setup
         self.t_start = time.perf_counter()
-        self.file = open(path, "a" if append else "w", buffering=1)
+        self.file = LineFile(path, append=append)
 
     def write(self, text: str):
         self.file.write(text.rstrip("\n") + "\n")
+
+    def try_write(self, text: str):
+        """Write a line if the file system lets us; for the lines written while a run ends on a
+        failed write (the log itself may be on the full disk)."""
+        try:
+            self.write(text)
+        except OSError:
+            pass
 
     def on_output(self, sim):
         wall = time.perf_counter() - self.t_start
@@ -372,8 +383,12 @@ class RunSummary:
     startup_time: float  # compile (or cache load) + first step
     particle_steps_per_second: float
     outside_tank: int
-    outcome: str = "done"  # "done", "interrupted" or "failed (<check>)"
+    outcome: str = "done"  # "done", "interrupted by SIGINT|SIGTERM" or "failed (<check>)"
     dropped: int = 0  # escaped fluid particles removed (guards.on_escape = "drop")
+    # When the run did not finish: what stopped it, at which time and step ("check", "time",
+    # "step", and for a failed write "file", "error", "errno"); the last checkpoint's time.
+    failure: dict | None = None
+    checkpoint_time: float | None = None
 
     def text(self) -> str:
         dropped = f"; {self.dropped} escaped particles dropped" if self.dropped else ""
@@ -387,7 +402,25 @@ class RunDirectoryError(ValueError):
     """The run directory cannot be used as asked (it holds a run, or is not writable)."""
 
 
+class OutputFailure(Exception):
+    """A file of the run could not be written (disk full, file-system error): the run stopped.
+
+    ``error`` is the ``OSError`` (its ``filename`` the file that could not be written), ``summary``
+    the :class:`RunSummary` of the stopped run, ``summary_written`` whether ``summary.json`` could
+    still be written."""
+
+    def __init__(self, error: OSError, summary: "RunSummary", summary_written: bool):
+        super().__init__(f"could not write {error.filename}: {error.strerror or error}")
+        self.error, self.summary, self.summary_written = error, summary, summary_written
+
+
 RUN_MARKERS = ("particles.pvd", "checkpoint.npz", "summary.json")
+
+# Everything a run and the post-processing commands write into a run directory: what
+# ``--overwrite`` clears, so no stale frame, gauge record or post-processing output of the earlier
+# run is shown with the new one.
+RUN_FILES = RUN_MARKERS + ("case.toml", "run.log", "failure_last_good.vtu", "failure_offending.vtu")
+RUN_FOLDERS = ("particles", "gauges", "post")
 
 # Keys whose change does not invalidate a checkpoint: when to stop and what to write.
 RESTART_FREE_KEYS = {("case", "end_time"), ("output", "interval"), ("output", "directory"),
@@ -395,7 +428,10 @@ RESTART_FREE_KEYS = {("case", "end_time"), ("output", "interval"), ("output", "d
 
 
 def prepare_run_directory(run_dir: Path, overwrite: bool):
-    """Refuse to write over an earlier run unless ``overwrite``; then clear its outputs."""
+    """Refuse to write over an earlier run unless ``overwrite``; then clear everything the earlier
+    run and its post-processing wrote (:data:`RUN_FILES`, :data:`RUN_FOLDERS`, temporary files)."""
+    import shutil
+
     held = [m for m in RUN_MARKERS if (run_dir / m).exists()]
     if held and not overwrite:
         raise RunDirectoryError(
@@ -406,14 +442,16 @@ def prepare_run_directory(run_dir: Path, overwrite: bool):
         probe = run_dir / ".write_test"
         probe.write_text("")
         probe.unlink()
+        if overwrite:
+            for name in RUN_FOLDERS:
+                if (run_dir / name).is_dir():
+                    shutil.rmtree(run_dir / name)
+            for f in [run_dir / m for m in RUN_FILES] + list(run_dir.glob(".*.tmp")):
+                if f.is_file():
+                    f.unlink()
     except OSError as e:
-        raise RunDirectoryError(f"cannot write to run directory {run_dir}: {e.strerror}") from None
-    if held:
-        for f in (run_dir / "particles").glob("particles_*.vtu"):
-            f.unlink()
-        for m in RUN_MARKERS + ("run.log", "failure_last_good.vtu", "failure_offending.vtu"):
-            if (run_dir / m).exists():
-                (run_dir / m).unlink()
+        raise RunDirectoryError(f"cannot write to run directory {run_dir}: "
+                                f"{e.strerror or e}") from None
 
 
 def checkpoint_state(sim) -> tuple[dict, dict]:
@@ -493,14 +531,17 @@ class StepClock:
 
 
 class Checkpointer:
-    """Observer: a checkpoint every ``every`` output frames (0: only at the end)."""
+    """Observer: a checkpoint every ``every`` output frames (0: only at the end); ``last_time`` is
+    the simulated time of the newest checkpoint on disk (None: there is none)."""
 
-    def __init__(self, run_dir: Path, case_dict: dict, every: int):
+    def __init__(self, run_dir: Path, case_dict: dict, every: int, last_time: float | None = None):
         self.run_dir, self.case_dict, self.every, self.count = run_dir, case_dict, every, 0
+        self.last_time = last_time
 
     def write(self, sim):
         arrays, meta = checkpoint_state(sim)
         write_checkpoint(self.run_dir, arrays, {**meta, "case": self.case_dict})
+        self.last_time = sim.time
 
     def on_output(self, sim):
         self.count += 1
@@ -578,79 +619,138 @@ def write_failure_files(run_dir: Path, sim, failure: GuardFailure):
 
 
 def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=None,
-             overwrite=False) -> RunSummary:
+             overwrite=False, restart_hint: str | None = None, announce=None) -> RunSummary:
     """Run a validated case end to end, writing the self-describing run directory.
 
-    ``restart``: a run directory to continue from its checkpoint. Raises
-    :class:`RunDirectoryError`, :class:`CheckpointError` (bad input) or :class:`GuardFailure`
-    (after writing the failure files).
+    ``restart``: a run directory to continue from its checkpoint; ``restart_hint``: the command
+    that continues this run, written to the log when it stops early; ``announce()`` is called
+    once the run directory and the checkpoint have been accepted, before the build. Raises
+    :class:`RunDirectoryError`, :class:`CheckpointError` (bad input), :class:`GuardFailure`
+    (after writing the failure files) or :class:`OutputFailure` (a file could not be written).
+    ``summary.json`` records the outcome in every case, when the disk lets it be written.
     """
     from .jit import set_threads
 
     threads = set_threads(threads)
+    end = case.case.end_time if end_time is None else end_time
     if restart is not None:
         run_dir = Path(restart)
         arrays, meta = read_checkpoint(run_dir)
+        if end <= float(meta["time"]) * (1 + 1e-12):
+            raise CheckpointError(
+                f"the checkpoint in {run_dir} is at t = {meta['time']:.6g} s and the run is asked "
+                f"to end at t = {end:g} s: nothing is left to run; pass --end-time with a time "
+                f"after {meta['time']:.6g} s")
     else:
         run_dir = run_directory(case, out)
         prepare_run_directory(run_dir, overwrite)
+    if announce is not None:
+        announce()
     t_wall0 = time.perf_counter()
     setup = build(case)
     sim = setup.simulation
     if restart is not None:
         restore_state(setup, arrays, meta, meta["case"], run_dir)
-    (run_dir / "case.toml").write_text(case.to_toml())
-    end = case.case.end_time if end_time is None else end_time
-    log = RunLog(run_dir / "run.log", setup, append=restart is not None)
-    if restart is not None:
-        log.write(f"restart from the checkpoint at t = {sim.time:.6g} s, step {sim.step_count}")
-    else:
-        log.write(f"pysphysics {__version__} run of {case.source or '<case>'}")
-    log.write(describe(setup))
-    output = ParticleOutput(run_dir, restart_time=sim.time if restart is not None else None)
-    if restart is None:
-        output.frame(sim)  # the initial state, t = 0
-    checkpoints = Checkpointer(run_dir, case.to_dict(), case.output.checkpoint_every)
-    gauges = gauge_recorder(setup, run_dir, restart_time=sim.time if restart is not None else None)
-    extra = [gauges] if gauges is not None else []
-    if gauges is not None and restart is None:
-        gauges.on_step(sim, None)  # the initial state, t = 0
-    times = output_times(end, case.output.interval)
-    outcome = "done"
-    clock = StepClock(log, threads)
+    hint = restart_hint or f"--restart {run_dir}"
+    log = gauges = None
+    checkpoints = Checkpointer(run_dir, case.to_dict(), case.output.checkpoint_every,
+                               last_time=sim.time if restart is not None else None)
+    clock = None
+    outcome, failure, write_error = "done", None, None
     try:
-        with StopRequest() as stop:
-            sim.run(end, times, [clock, output, log, checkpoints, *extra, *observers], stop=stop)
-            if stop():
-                import signal as _signal
+        try:
+            atomic_write_text(run_dir / "case.toml", case.to_toml())
+            log = RunLog(run_dir / "run.log", setup, append=restart is not None)
+            if restart is not None:
+                log.write(f"restart from the checkpoint at t = {sim.time:.6g} s, step {sim.step_count}")
+            else:
+                log.write(f"pysphysics {__version__} run of {case.source or '<case>'}")
+            log.write(describe(setup))
+            output = ParticleOutput(run_dir, restart_time=sim.time if restart is not None else None)
+            last = output.writer.last_time
+            if last is None or last < sim.time:
+                # the initial state, t = 0; on a restart, the checkpoint's state when its frame is
+                # missing (a checkpoint written when a frame could not be)
+                output.frame(sim)
+            gauges = gauge_recorder(setup, run_dir,
+                                    restart_time=sim.time if restart is not None else None)
+            extra = [gauges] if gauges is not None else []
+            if gauges is not None and restart is None:
+                gauges.on_step(sim, None)  # the initial state, t = 0
+            times = output_times(end, case.output.interval)
+            clock = StepClock(log, threads)
+            with StopRequest() as stop:
+                sim.run(end, times, [clock, output, log, checkpoints, *extra, *observers], stop=stop)
+                if stop():
+                    import signal as _signal
 
-                outcome = f"interrupted by {_signal.Signals(stop.signal).name}"
-                log.write(f"stopped by {_signal.Signals(stop.signal).name} at t = {sim.time:.6g} s, "
-                          f"step {sim.step_count}; restart with --restart {run_dir}")
-                if not output.writer.frames or output.writer.frames[-1][0] < sim.time:
-                    output.frame(sim)
-            checkpoints.write(sim)
-    except GuardFailure as failure:
-        outcome = f"failed ({failure.check})"
-        t_good, step_good = write_failure_files(run_dir, sim, failure)
-        log.write(f"guard failed: {failure}")
-        log.write(f"wrote failure_last_good.vtu (t = {t_good:.6g} s, step {step_good}) and "
-                  f"failure_offending.vtu ({len(failure.offending)} particles)")
+                    name = _signal.Signals(stop.signal).name
+                    outcome = f"interrupted by {name}"
+                    failure = {"check": name, "time": sim.time, "step": sim.step_count}
+                    log.write(f"stopped by {name} at t = {sim.time:.6g} s, step "
+                              f"{sim.step_count}; restart with: {hint}")
+                    if not output.writer.frames or output.writer.frames[-1][0] < sim.time:
+                        output.frame(sim)
+                checkpoints.write(sim)
+        except OSError as error:
+            write_error = error
+            outcome = "failed (output)"
+            failure = {"check": "output", "time": sim.time, "step": sim.step_count,
+                       "file": str(error.filename) if error.filename else None,
+                       "error": error.strerror or str(error),
+                       "errno": errno_name(error.errno)}
+            # A checkpoint of the state reached, if the disk still takes one: a full disk is
+            # often freed by the user, and the restart then writes the frame that failed.
+            try:
+                checkpoints.write(sim)
+            except OSError as second:
+                failure["checkpoint_error"] = second.strerror or str(second)
+            if log is not None:
+                log.try_write(f"could not write {failure['file']}: {failure['error']} at t = "
+                              f"{sim.time:.6g} s, step {sim.step_count}")
+            raise
+    except GuardFailure as guard:
+        outcome = f"failed ({guard.check})"
+        failure = {"check": guard.check, "time": sim.time, "step": sim.step_count,
+                   "particles": len(guard.offending)}
+        try:
+            t_good, step_good = write_failure_files(run_dir, sim, guard)
+            log.try_write(f"guard failed: {guard}")
+            log.try_write(f"wrote failure_last_good.vtu (t = {t_good:.6g} s, step {step_good}) "
+                          f"and failure_offending.vtu ({len(guard.offending)} particles)")
+        except OSError as error:
+            failure["failure_files_error"] = f"{error.filename}: {error.strerror or error}"
         raise
     finally:
         wall = time.perf_counter() - t_wall0
         summary = RunSummary(run_dir, setup.particles.n, sim.step_count, sim.time, wall,
-                             clock.startup, clock.rate(sim), fluid_outside_tank(setup), outcome,
-                             sim.guards.dropped if sim.guards else 0)
+                             clock.startup if clock else 0.0, clock.rate(sim) if clock else 0.0,
+                             fluid_outside_tank(setup), outcome,
+                             sim.guards.dropped if sim.guards else 0, failure,
+                             checkpoints.last_time)
         timings = {k: round(v, 4) for k, v in sim.timings.items()}
-        log.write(f"timings (s): {json.dumps(timings)}")
-        log.write(summary.text())
-        log.close()
+        if log is not None:
+            log.try_write(f"timings (s): {json.dumps(timings)}")
+            log.try_write(summary.text())
+            log.close()
         if gauges is not None:
             gauges.close()
-        write_json(run_dir / "summary.json", {
-            **{k: (str(v) if isinstance(v, Path) else v) for k, v in summary.__dict__.items()},
-            "derived": setup.derived, "timings": timings,
-            "environment": environment_info(threads),
-        })
+        try:
+            write_json(run_dir / "summary.json", {
+                **{k: (str(v) if isinstance(v, Path) else v) for k, v in summary.__dict__.items()},
+                "derived": setup.derived, "timings": timings,
+                "environment": environment_info(threads),
+            })
+            summary_written = True
+        except OSError:
+            summary_written = False
+        if outcome == "failed (output)":
+            raise OutputFailure(write_error, summary, summary_written) from None
     return summary
+
+
+def errno_name(number) -> str | None:
+    """'ENOSPC' for 28: the symbolic name of an OS error number."""
+    import errno
+
+    return errno.errorcode.get(number) if number is not None else None

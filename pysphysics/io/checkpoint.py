@@ -8,10 +8,11 @@ writing leaves the previous checkpoint intact (``os.replace`` is atomic on POSIX
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
+
+from .files import atomic_write
 
 CHECKPOINT = "checkpoint.npz"
 FORMAT = 1
@@ -25,14 +26,9 @@ def write_checkpoint(run_dir, arrays: dict, meta: dict) -> Path:
     """Write particle ``arrays`` and JSON-able ``meta`` (time, step, integrator state, ...)."""
     run_dir = Path(run_dir)
     path = run_dir / CHECKPOINT
-    tmp = run_dir / (CHECKPOINT + ".tmp")
     payload = {k: np.asarray(v) for k, v in arrays.items()}
     payload["__meta__"] = np.frombuffer(json.dumps({"format": FORMAT, **meta}).encode(), dtype=np.uint8)
-    with open(tmp, "wb") as f:
-        np.savez(f, **payload)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    atomic_write(path, lambda f: np.savez(f, **payload), binary=True, fsync=True)
     return path
 
 
@@ -41,7 +37,8 @@ def read_checkpoint(run_dir):
     path = Path(run_dir) / CHECKPOINT
     if not path.is_file():
         raise CheckpointError(f"no checkpoint to restart from: {path} does not exist (a run writes "
-                              "one at each output.checkpoint_interval and when it ends or is stopped)")
+                              "one every output.checkpoint_every frames, at its end and when a "
+                              "signal stops it)")
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files if k != "__meta__"}

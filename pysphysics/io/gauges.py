@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .files import LineFile
+
 SURFACE_FILE = "surface.csv"
 PROBES_FILE = "probes.csv"
 
@@ -116,10 +118,10 @@ class GaugeRecorder:
                     keep.append(line)
                 elif float(line.split(",", 1)[0]) <= restart_time + 1e-12:
                     keep.append(line)
-            f = open(path, "w", encoding="utf-8", buffering=1)
+            f = LineFile(path)
             f.writelines(keep)
         else:
-            f = open(path, "w", encoding="utf-8", buffering=1)
+            f = LineFile(path)
             for c in comments:
                 f.write(f"# {c}\n")
             f.write(",".join(header) + "\n")

@@ -39,7 +39,6 @@ import base64
 import math
 import os
 import re
-import tempfile
 import xml.etree.ElementTree as ET
 import zlib
 from pathlib import Path
@@ -47,6 +46,8 @@ from typing import Iterable, Mapping, Sequence
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
+
+from .files import atomic_write_text
 
 __all__ = ["ParticleSeriesWriter", "read_pvd", "write_vtu", "pad_to_3d"]
 
@@ -130,21 +131,6 @@ def _data_array(name: str | None, values: np.ndarray, level: int, indent: str, t
         attrs += f' NumberOfTuples="{values.shape[0]}"'
     attrs += ' format="binary"'
     return f"{indent}<DataArray {attrs}>{_encode_zlib(values, level)}</DataArray>\n"
-
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` so that readers see either the old or the new file, never half."""
-    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
 
 
 # --------------------------------------------------------------------------------------------------
@@ -236,7 +222,7 @@ def write_vtu(
     lines.append("      </Cells>\n")
     lines.append("    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n")
     path.parent.mkdir(parents=True, exist_ok=True)
-    _atomic_write_text(path, "".join(lines))
+    atomic_write_text(path, "".join(lines))
     return path
 
 
@@ -455,5 +441,5 @@ class ParticleSeriesWriter:
         )
         self._entries.append((time, rel))
         self.frame += 1
-        _atomic_write_text(self.pvd_path, _pvd_text(self._entries))
+        atomic_write_text(self.pvd_path, _pvd_text(self._entries))
         return path

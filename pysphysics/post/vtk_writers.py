@@ -25,8 +25,8 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from pysphysics.io.files import atomic_write_text
 from pysphysics.io.vtk_output import (
-    _atomic_write_text,
     _data_array,
     _disk_array,
     _pvd_text,
@@ -109,7 +109,7 @@ def write_vtp(path: str | os.PathLike, points: np.ndarray,
     out += _cells("Polys", polys, level, "      ")
     out.append("    </Piece>\n  </PolyData>\n</VTKFile>\n")
     path.parent.mkdir(parents=True, exist_ok=True)
-    _atomic_write_text(path, "".join(out))
+    atomic_write_text(path, "".join(out))
     return path
 
 
@@ -148,7 +148,7 @@ def write_vti(path: str | os.PathLike, origin, spacing, shape,
     out.append("      <CellData>\n      </CellData>\n")
     out.append("    </Piece>\n  </ImageData>\n</VTKFile>\n")
     path.parent.mkdir(parents=True, exist_ok=True)
-    _atomic_write_text(path, "".join(out))
+    atomic_write_text(path, "".join(out))
     return path
 
 
@@ -177,7 +177,7 @@ def write_vts(path: str | os.PathLike, points: np.ndarray, shape,
             "      </Points>\n"]
     out.append("    </Piece>\n  </StructuredGrid>\n</VTKFile>\n")
     path.parent.mkdir(parents=True, exist_ok=True)
-    _atomic_write_text(path, "".join(out))
+    atomic_write_text(path, "".join(out))
     return path
 
 
@@ -199,4 +199,4 @@ class PVDSeries:
             raise ValueError(f"time {time!r} is not after the last entry's {self.entries[-1][0]!r}")
         rel = Path(os.path.relpath(Path(file).absolute(), self.path.parent.absolute()))
         self.entries.append((time, rel.as_posix()))
-        _atomic_write_text(self.path, _pvd_text(self.entries))
+        atomic_write_text(self.path, _pvd_text(self.entries))
