@@ -29,7 +29,7 @@ What is measured, and how:
   the cost per counted neighbour evaluation (``eval_cost_vs_smallest``: flat when the loop is
   O(N), whatever the mix of fluid and wall particles at each N).
 * Output: the time to write one VTU frame of the state with the runner's output observer
-  (``pysphysics.runner.ParticleOutput``) into a temporary directory, in ms and in steps.
+  (``pysphysics.observers.ParticleOutput``) into a temporary directory, in ms and in steps.
 * Memory: the bytes of every numpy array held by the particles (``state_arrays()``), the
   simulation (rates, pressure terms, last-good snapshot), the cell list, the scheme's work arrays
   and the integrator, divided by N (issue targets: < 400 B/particle in 2D, < 600 in 3D); and the
@@ -159,7 +159,7 @@ def held_bytes(setup) -> dict:
 
 def output_seconds(sim) -> float:
     """Wall time of one VTU frame (plus its .pvd) written by the runner's output observer."""
-    from pysphysics.runner import ParticleOutput
+    from pysphysics.observers import ParticleOutput
 
     with tempfile.TemporaryDirectory() as tmp:
         out = ParticleOutput(Path(tmp))

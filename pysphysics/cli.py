@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import time
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -23,47 +22,6 @@ EXIT_PARTICLES_LOST = 4
 EXIT_OUTPUT_FAILED = 5
 EXIT_SIGINT = 130
 EXIT_SIGTERM = 143
-
-
-class Progress:
-    """Observer: a one-line progress bar in simulated time (only when stderr is a terminal)."""
-
-    def __init__(self, end_time: float, n_particles: int, stream=sys.stderr, every: float = 0.5):
-        self.end = end_time
-        self.n = n_particles
-        self.stream = stream
-        self.every = every
-        self.t0 = time.perf_counter()
-        self.last = 0.0
-        self.steps0 = None
-        self.time0 = None
-
-    def on_step(self, sim, info):
-        now = time.perf_counter()
-        if self.steps0 is None:
-            self.steps0, self.time0, self.t0 = info.step, info.time, now
-            return
-        if now - self.last < self.every:
-            return
-        self.last = now
-        el = now - self.t0
-        rate = (info.step - self.steps0) * self.n / el if el > 0 else 0.0
-        frac = min(info.time / self.end, 1.0)
-        speed = (info.time - self.time0) / el if el > 0 else 0.0
-        eta = (self.end - info.time) / speed if speed > 0 else math.inf
-        bar = "#" * int(30 * frac)
-        self.stream.write(
-            f"\r[{bar:<30}] t = {info.time:.4f}/{self.end:g} s  step {info.step}  "
-            f"{rate / 1e6:.2f} M particle-steps/s  ETA {eta:6.0f} s "
-        )
-        self.stream.flush()
-
-    def on_output(self, sim):
-        pass
-
-    def close(self):
-        self.stream.write("\n")
-        self.stream.flush()
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -219,7 +177,9 @@ def _output_failure_message(e, args) -> str:
 def _run(case, args) -> int:
     from .guards import GuardFailure
     from .io.checkpoint import CheckpointError
-    from .runner import OutputFailure, RunDirectoryError, run_case, run_directory
+    from .observers import Progress
+    from .rundir import RunDirectoryError, run_directory
+    from .runner import OutputFailure, run_case
 
     problem = _run_options_error(args)
     if problem:
@@ -231,7 +191,7 @@ def _run(case, args) -> int:
     progress = None
     if sys.stderr.isatty():
         # The particle count is only known after the build; the bar picks it up on its first step.
-        progress = _LazyProgress(end)
+        progress = Progress(end)
         observers.append(progress)
 
     def announce():
@@ -269,15 +229,6 @@ def _run(case, args) -> int:
         print(f"restart with: {restart_command(args, summary.run_dir)}", file=sys.stderr)
         return EXIT_SIGTERM if "SIGTERM" in summary.outcome else EXIT_SIGINT
     return EXIT_OK
-
-
-class _LazyProgress(Progress):
-    def __init__(self, end_time):
-        super().__init__(end_time, 0)
-
-    def on_step(self, sim, info):
-        self.n = sim.particles.n
-        super().on_step(sim, info)
 
 
 if __name__ == "__main__":

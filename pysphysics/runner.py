@@ -1,16 +1,15 @@
-"""From a validated case to a running simulation, and the run directory it writes.
+"""Running a case: the application layer between the command line and the core.
 
-This is the glue between the layers: case (io) -> scene (cases) -> particles, scheme, integrator
-(core) -> observers (io). No physics is decided here beyond reading the case.
+``run_case`` assembles the run from the case (:func:`build`), prepares the run directory
+(:mod:`pysphysics.rundir`), attaches the observers (:mod:`pysphysics.observers`), restores a
+checkpoint (``Simulation.restore``), runs to the end time, and records the outcome in
+``summary.json`` whatever it was. No physics is decided here beyond reading the case.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
-import platform
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,13 +31,14 @@ from .neighbours import CellList
 from .particles import ParticleSet
 from .scheme import Scheme
 from .guards import Bounds, Guards, GuardFailure
-from .io.checkpoint import CheckpointError, read_checkpoint, write_checkpoint
-from .io.files import LineFile, atomic_write_text
+from .boundaries.wavemakers import wavemaker
+from .derived import HEADROOM
+from .io.checkpoint import CheckpointError, check_same_case, read_checkpoint
+from .io.files import atomic_write_text
+from .observers import (Checkpointer, ParticleOutput, RunLog, StepClock, gauge_recorder,
+                        write_failure_files)
+from .rundir import environment_info, prepare_run_directory, run_directory, write_json
 from .solver import Simulation, TimeStepControl
-
-# Room above the tank walls for splashes before particles are clamped into the top cells (m, as a
-# fraction of the tank height). Clamped particles are still handled correctly, only more slowly.
-HEADROOM = 0.5
 
 
 @dataclass
@@ -52,6 +52,22 @@ class Setup:
     simulation: Simulation
     derived: dict
 
+    def fluid_outside_tank(self) -> int:
+        """Fluid particles outside the tank's walls (above the walls counts as outside)."""
+        p = self.particles
+        nf = p.n_fluid
+        wall = self.derived["wall_layers"] * self.case.resolution.dx
+        lo = self.scene.tank_lower - wall
+        hi = self.scene.tank_upper + wall
+        pos = p.pos[:, :nf]
+        inside = np.all((pos >= lo[:, None]) & (pos <= hi[:, None]), axis=0)
+        return int(nf - inside.sum())
+
+
+def fluid_outside_tank(setup: Setup) -> int:
+    """Fluid particles outside the tank's walls (:meth:`Setup.fluid_outside_tank`)."""
+    return setup.fluid_outside_tank()
+
 
 def _generator_arguments(case, dim, dx, layers, paddle_retreat=0.0):
     name = case.case.generator
@@ -63,51 +79,6 @@ def _generator_arguments(case, dim, dx, layers, paddle_retreat=0.0):
         args = {k: v for k, v in args.items() if k not in ("damping_length", "damping_rate")}
         args["paddle_retreat"] = paddle_retreat
     return name, dict(dim=dim, dx=dx, layers=layers, **args)
-
-
-def wavemaker(case) -> tuple[object, dict]:
-    """The paddle motion of a wave-tank case and the wave it aims at (linear theory)."""
-    from .boundaries.motion import Flap, Piston, RegularSignal, TabulatedSignal
-    from .waves import (flap_angle_amplitude, second_order_paddle, stroke_for_height,
-                        transfer_function, wavenumber)
-
-    wm, tank, g = case.wavemaker, case.wavetank, case.fluid.gravity
-    depth, d = tank.depth, wm.hinge_depth
-    info = {"paddle": wm.paddle, "motion": wm.motion}
-    if wm.motion == "file":
-        path = Path(wm.file).expanduser()
-        if not path.is_absolute() and case.source:
-            path = Path(case.source).parent / path
-        signal = TabulatedSignal.read(path, 1.0 if wm.paddle == "piston" else math.pi / 180.0)
-    else:
-        k = float(wavenumber(wm.period, depth, g))
-        kh = k * depth
-        ratio = float(transfer_function(kh, wm.paddle, d / depth))
-        stroke = wm.stroke if wm.stroke > 0 else float(
-            stroke_for_height(wm.wave_height, wm.period, depth, wm.paddle, d, g))
-        height = wm.wave_height if wm.wave_height > 0 else stroke * ratio
-        second = 0j  # still-water-level X2 = Re{second e^(-2 i w t)}, m
-        if wm.order == 2:
-            second = second_order_paddle(height, wm.period, depth, wm.paddle, d, g).x2
-        if wm.paddle == "piston":
-            amplitude, second_angle = 0.5 * stroke, second
-        else:  # a flap turns by X / (h + d); the O(theta^3) of tan is third order
-            amplitude = float(flap_angle_amplitude(stroke, depth, d))
-            second_angle = second / (depth + d)
-        signal = RegularSignal(amplitude, wm.period, wm.ramp_periods * wm.period,
-                               second_angle.imag, second_angle.real)
-        info.update(period=wm.period, kh=kh, wavelength=2 * math.pi / k, stroke=stroke,
-                    target_height=height, transfer_function=ratio,
-                    second_order_amplitude=abs(second),
-                    amplitude=amplitude)
-    if wm.paddle == "piston":
-        motion = Piston(signal)
-        retreat = max(0.0, -signal.extent[0])
-    else:
-        motion = Flap(signal, hinge_x=0.0, hinge_z=-d)
-        retreat = (tank.tank_height + d) * math.sin(max(abs(a) for a in signal.extent))
-    info["paddle_retreat"] = retreat
-    return motion, info
 
 
 def build(case, offset=None) -> Setup:
@@ -260,14 +231,6 @@ def describe(setup: Setup) -> str:
     return "\n".join(lines)
 
 
-def run_directory(case, out: str | os.PathLike | None = None) -> Path:
-    if out:
-        return Path(out)
-    if case.output.directory:
-        return Path(case.output.directory)
-    return Path("runs") / case.case.name
-
-
 def output_times(end_time: float, interval: float, start: float = 0.0):
     """The output times after ``start`` up to ``end_time`` (always included), every ``interval``.
 
@@ -278,99 +241,6 @@ def output_times(end_time: float, interval: float, start: float = 0.0):
     if not times or times[-1] < end_time - 1e-9 * max(1.0, end_time):
         times.append(end_time)
     return times
-
-
-def environment_info(threads: int) -> dict:
-    import numba
-
-    from .jit import threading_layer
-
-    return {
-        "pysphysics": __version__,
-        "python": sys.version.split()[0],
-        "numpy": np.__version__,
-        "numba": numba.__version__,
-        "platform": platform.platform(),
-        "threads": threads,
-        "threading_layer": threading_layer(),
-        "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY", ""),
-    }
-
-
-def write_json(path: Path, data: dict):
-    atomic_write_text(path, json.dumps(data, indent=2, default=float) + "\n")
-
-
-def fluid_outside_tank(setup: Setup) -> int:
-    """Fluid particles outside the tank's walls (above the walls counts as outside)."""
-    p = setup.particles
-    nf = p.n_fluid
-    wall = setup.derived["wall_layers"] * setup.case.resolution.dx
-    lo = setup.scene.tank_lower - wall
-    hi = setup.scene.tank_upper + wall
-    pos = p.pos[:, :nf]
-    inside = np.all((pos >= lo[:, None]) & (pos <= hi[:, None]), axis=0)
-    return int(nf - inside.sum())
-
-
-
-
-class ParticleOutput:
-    """Observer: one VTU per output time plus the PVD collection (rewritten after each frame)."""
-
-    def __init__(self, run_dir: Path, restart_time: float | None = None):
-        from .io.vtk_output import ParticleSeriesWriter
-
-        if restart_time is None:
-            self.writer = ParticleSeriesWriter(run_dir)
-        else:
-            self.writer = ParticleSeriesWriter.reopen(run_dir, restart_time=restart_time)
-
-    def frame(self, sim):
-        p = sim.particles
-        sim.update_pressure()  # the pressure of the state written, not of the last half step
-        self.writer.write(sim.time, p.pos.T, {
-            "Velocity": p.vel.T, "Pressure": sim.pressure, "Density": p.rho, "Mass": p.mass,
-            "Type": p.kind, "Id": p.pid,
-        })
-
-    def on_output(self, sim):
-        self.frame(sim)
-
-    def on_step(self, sim, info):
-        pass
-
-
-class RunLog:
-    """Observer: a plain-text log of the run, one line per output time."""
-
-    def __init__(self, path: Path, setup: Setup, append: bool = False):
-        self.path = path
-        self.setup = setup
-        self.t_start = time.perf_counter()
-        self.file = LineFile(path, append=append)
-
-    def write(self, text: str):
-        self.file.write(text.rstrip("\n") + "\n")
-
-    def try_write(self, text: str):
-        """Write a line if the file system lets us; for the lines written while a run ends on a
-        failed write (the log itself may be on the full disk)."""
-        try:
-            self.write(text)
-        except OSError:
-            pass
-
-    def on_output(self, sim):
-        wall = time.perf_counter() - self.t_start
-        self.write(f"t = {sim.time:10.5f} s  step {sim.step_count:8d}  max|v| = {sim.max_speed:8.4f} "
-                   f"m/s  wall {wall:9.2f} s  fluid outside tank {fluid_outside_tank(self.setup)}")
-
-    def on_step(self, sim, info):
-        pass
-
-    def close(self):
-        self.file.close()
 
 
 @dataclass
@@ -398,10 +268,6 @@ class RunSummary:
                 f"output in {self.run_dir}{dropped}")
 
 
-class RunDirectoryError(ValueError):
-    """The run directory cannot be used as asked (it holds a run, or is not writable)."""
-
-
 class OutputFailure(Exception):
     """A file of the run could not be written (disk full, file-system error): the run stopped.
 
@@ -412,162 +278,6 @@ class OutputFailure(Exception):
     def __init__(self, error: OSError, summary: "RunSummary", summary_written: bool):
         super().__init__(f"could not write {error.filename}: {error.strerror or error}")
         self.error, self.summary, self.summary_written = error, summary, summary_written
-
-
-RUN_MARKERS = ("particles.pvd", "checkpoint.npz", "summary.json")
-
-# Everything a run and the post-processing commands write into a run directory: what
-# ``--overwrite`` clears, so no stale frame, gauge record or post-processing output of the earlier
-# run is shown with the new one.
-RUN_FILES = RUN_MARKERS + ("case.toml", "run.log", "failure_last_good.vtu", "failure_offending.vtu")
-RUN_FOLDERS = ("particles", "gauges", "post")
-
-# Keys whose change does not invalidate a checkpoint: when to stop and what to write.
-RESTART_FREE_KEYS = {("case", "end_time"), ("output", "interval"), ("output", "directory"),
-                     ("output", "checkpoint_every"), ("case", "name")}
-
-
-def prepare_run_directory(run_dir: Path, overwrite: bool):
-    """Refuse to write over an earlier run unless ``overwrite``; then clear everything the earlier
-    run and its post-processing wrote (:data:`RUN_FILES`, :data:`RUN_FOLDERS`, temporary files)."""
-    import shutil
-
-    held = [m for m in RUN_MARKERS if (run_dir / m).exists()]
-    if held and not overwrite:
-        raise RunDirectoryError(
-            f"run directory {run_dir} already holds a run ({', '.join(held)}): pass --overwrite to "
-            f"replace it, --restart {run_dir} to continue it, or --out DIR for a new one")
-    try:
-        run_dir.mkdir(parents=True, exist_ok=True)
-        probe = run_dir / ".write_test"
-        probe.write_text("")
-        probe.unlink()
-        if overwrite:
-            for name in RUN_FOLDERS:
-                if (run_dir / name).is_dir():
-                    shutil.rmtree(run_dir / name)
-            for f in [run_dir / m for m in RUN_FILES] + list(run_dir.glob(".*.tmp")):
-                if f.is_file():
-                    f.unlink()
-    except OSError as e:
-        raise RunDirectoryError(f"cannot write to run directory {run_dir}: "
-                                f"{e.strerror or e}") from None
-
-
-def checkpoint_state(sim) -> tuple[dict, dict]:
-    p = sim.particles
-    meta = {"time": sim.time, "step": sim.step_count, "last_dt": sim._last_dt,
-            "n_fluid": p.n_fluid, "integrator": sim.integrator.name,
-            "integrator_state": sim.integrator.state(),
-            "dropped": sim.guards.dropped if sim.guards else 0}
-    return p.state_arrays(), meta
-
-
-def _physics_of(case_dict):
-    return {(sec, k): v for sec, table in case_dict.items() if isinstance(table, dict)
-            for k, v in table.items() if (sec, k) not in RESTART_FREE_KEYS}
-
-
-def restore_state(setup: Setup, arrays: dict, meta: dict, saved_case: dict, run_dir: Path):
-    """Put a checkpoint's state into a freshly built setup (same case, same particles)."""
-    now = _physics_of(setup.case.to_dict())
-    then = _physics_of(saved_case)
-    changed = sorted(f"{a}.{b}" for a, b in set(now) | set(then) if now.get((a, b)) != then.get((a, b)))
-    newer = sorted(f"{a}.{b}" for a, b in set(now) - set(then))
-    if newer and len(newer) == len(changed):
-        raise CheckpointError(
-            f"the checkpoint in {run_dir} was written by an older pysphysics, before "
-            f"{', '.join(newer)} existed: this version would not continue the same run; rerun the "
-            f"case, or continue it with the version that wrote it")
-    if changed:
-        raise CheckpointError(
-            f"the case differs from the one that wrote the checkpoint in {run_dir} in "
-            f"{', '.join(changed)}: only case.end_time and the output keys may change on a restart")
-    if meta["integrator"] != setup.simulation.integrator.name:
-        raise CheckpointError(f"checkpoint in {run_dir} was written by the {meta['integrator']} "
-                              "integrator")
-    p, sim = setup.particles, setup.simulation
-    p.pos, p.vel, p.rho, p.mass = (np.ascontiguousarray(arrays[k]) for k in ("pos", "vel", "rho", "mass"))
-    p.kind, p.pid, p.n_fluid = arrays["kind"], arrays["pid"], int(meta["n_fluid"])
-    p.extras = {k[len("extra_"):]: np.ascontiguousarray(v) for k, v in arrays.items()
-                if k.startswith("extra_")}
-    sim._allocate()
-    sim.integrator.resize(p)
-    sim.integrator.restore(meta["integrator_state"])
-    sim.cells.sort(p, fluid=True, boundary=True)
-    sim.update_pressure()
-    sim.time, sim.step_count, sim._last_dt = float(meta["time"]), int(meta["step"]), float(meta["last_dt"])
-    if sim.guards is not None:
-        sim.guards.dropped = int(meta.get("dropped", 0))
-
-
-class StepClock:
-    """Observer: times the first step (numba compile or cache load) apart from the stepping rate
-    of the steps after it."""
-
-    def __init__(self, log: RunLog, threads: int):
-        self.log, self.threads = log, threads
-        self.t0 = time.perf_counter()
-        self.startup = 0.0
-        self.steps0 = None
-        self.t_run0 = self.t0
-
-    def on_step(self, sim, info):
-        if self.steps0 is None:
-            self.t_run0 = time.perf_counter()
-            self.startup = self.t_run0 - self.t0
-            self.steps0 = sim.step_count
-            self.log.write(f"environment: {json.dumps(environment_info(self.threads))}")
-            self.log.write(f"first step (compile or cache load + step): {self.startup:.2f} s")
-
-    def on_output(self, sim):
-        pass
-
-    def rate(self, sim) -> float:
-        """Particle-steps per second after the first step."""
-        elapsed = time.perf_counter() - self.t_run0
-        steps = sim.step_count - (self.steps0 if self.steps0 is not None else sim.step_count)
-        return steps * sim.particles.n / elapsed if elapsed > 0 and steps else 0.0
-
-
-class Checkpointer:
-    """Observer: a checkpoint every ``every`` output frames (0: only at the end); ``last_time`` is
-    the simulated time of the newest checkpoint on disk (None: there is none)."""
-
-    def __init__(self, run_dir: Path, case_dict: dict, every: int, last_time: float | None = None):
-        self.run_dir, self.case_dict, self.every, self.count = run_dir, case_dict, every, 0
-        self.last_time = last_time
-
-    def write(self, sim):
-        arrays, meta = checkpoint_state(sim)
-        write_checkpoint(self.run_dir, arrays, {**meta, "case": self.case_dict})
-        self.last_time = sim.time
-
-    def on_output(self, sim):
-        self.count += 1
-        if self.every and self.count % self.every == 0:
-            self.write(sim)
-
-    def on_step(self, sim, info):
-        pass
-
-
-def gauge_recorder(setup: Setup, run_dir: Path, restart_time=None):
-    """The observer of the case's [gauges], or None when it names none."""
-    from .io.gauges import GaugeRecorder
-
-    g, case, scene = setup.case.gauges, setup.case, setup.scene
-    dim = case.case.dimensions
-    if not g.surface_x and not g.probe_x:
-        return None
-    surface = [g.surface_x] + ([g.surface_y] if dim == 3 else [])
-    probes = [g.probe_x] + ([g.probe_y] if dim == 3 else []) + [g.probe_z]
-    top = scene.tank_upper[-1] + HEADROOM * (scene.tank_upper[-1] - scene.tank_lower[-1])
-    return GaugeRecorder(run_dir, kernel=case.physics.kernel, h=setup.scheme.h, dim=dim,
-                         interval=g.interval, surface_points=surface, probe_points=probes,
-                         z_range=(float(scene.tank_lower[-1]), float(top)),
-                         still_level=float(scene.water_level), restart_time=restart_time,
-                         surface_walls=g.surface_walls)
 
 
 class StopRequest:
@@ -598,24 +308,6 @@ class StopRequest:
 
     def __call__(self) -> bool:
         return self.signal is not None
-
-
-def write_failure_files(run_dir: Path, sim, failure: GuardFailure):
-    """The last good state (before the failing step) and the offending particles, as VTU."""
-    from .io.vtk_output import write_vtu
-
-    t_good, step_good, good = sim.last_good
-    write_vtu(run_dir / "failure_last_good.vtu", good["pos"].T,
-              {"Velocity": good["vel"].T, "Density": good["rho"], "Mass": good["mass"],
-               "Type": good["kind"], "Id": good["pid"]}, time=t_good)
-    p = sim.particles
-    bad = np.asarray(failure.offending, dtype=np.int64)
-    bad = bad[bad < p.n]
-    with np.errstate(all="ignore"):
-        write_vtu(run_dir / "failure_offending.vtu", p.pos[:, bad].T,
-                  {"Velocity": p.vel[:, bad].T, "Density": p.rho[bad], "Type": p.kind[bad],
-                   "Id": p.pid[bad]}, time=sim.time)
-    return t_good, step_good
 
 
 def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=None,
@@ -650,7 +342,11 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
     setup = build(case)
     sim = setup.simulation
     if restart is not None:
-        restore_state(setup, arrays, meta, meta["case"], run_dir)
+        check_same_case(case.to_dict(), meta["case"], run_dir)
+        try:
+            sim.restore(arrays, meta)
+        except ValueError as e:
+            raise CheckpointError(f"the checkpoint in {run_dir} cannot continue this run: {e}") from None
     hint = restart_hint or f"--restart {run_dir}"
     log = gauges = None
     checkpoints = Checkpointer(run_dir, case.to_dict(), case.output.checkpoint_every,
@@ -725,7 +421,7 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
         wall = time.perf_counter() - t_wall0
         summary = RunSummary(run_dir, setup.particles.n, sim.step_count, sim.time, wall,
                              clock.startup if clock else 0.0, clock.rate(sim) if clock else 0.0,
-                             fluid_outside_tank(setup), outcome,
+                             setup.fluid_outside_tank(), outcome,
                              sim.guards.dropped if sim.guards else 0, failure,
                              checkpoints.last_time)
         timings = {k: round(v, 4) for k, v in sim.timings.items()}

@@ -164,6 +164,39 @@ class Simulation:
                 f"max |v| = {vmax:.3g} m/s.", EXIT_DIVERGED, np.argsort(a2)[-10:])
         return dt
 
+    # --- checkpoint and restore ------------------------------------------------------------------
+    def checkpoint_state(self) -> tuple[dict, dict]:
+        """``(arrays, meta)``: everything a restart needs to continue this run bit for bit (the
+        particle arrays; time, step, last dt, the integrator's own state, dropped particles)."""
+        p = self.particles
+        meta = {"time": self.time, "step": self.step_count, "last_dt": self._last_dt,
+                "n_fluid": p.n_fluid, "integrator": self.integrator.name,
+                "integrator_state": self.integrator.state(),
+                "dropped": self.guards.dropped if self.guards else 0}
+        return p.state_arrays(), meta
+
+    def restore(self, arrays: dict, meta: dict):
+        """Put the state of :meth:`checkpoint_state` back (into a simulation built from the same
+        case); raises ValueError if it was written by another integrator."""
+        if meta["integrator"] != self.integrator.name:
+            raise ValueError(f"it was written by the {meta['integrator']} integrator, this run "
+                             f"uses {self.integrator.name}")
+        p = self.particles
+        p.pos, p.vel, p.rho, p.mass = (np.ascontiguousarray(arrays[k])
+                                       for k in ("pos", "vel", "rho", "mass"))
+        p.kind, p.pid, p.n_fluid = arrays["kind"], arrays["pid"], int(meta["n_fluid"])
+        p.extras = {k[len("extra_"):]: np.ascontiguousarray(v) for k, v in arrays.items()
+                    if k.startswith("extra_")}
+        self._allocate()
+        self.integrator.resize(p)
+        self.integrator.restore(meta["integrator_state"])
+        self.cells.sort(p, fluid=True, boundary=True)
+        self.update_pressure()
+        self.time, self.step_count = float(meta["time"]), int(meta["step"])
+        self._last_dt = float(meta["last_dt"])
+        if self.guards is not None:
+            self.guards.dropped = int(meta.get("dropped", 0))
+
     # --- the loop --------------------------------------------------------------------------------
     def advance(self, until: float) -> StepInfo:
         """One step, shortened so that it ends exactly at ``until`` when that is near."""

@@ -7,7 +7,6 @@ import os
 import shlex
 import stat
 
-import numpy as np
 import pytest
 
 from pysphysics.cli import EXIT_BAD_INPUT, EXIT_OUTPUT_FAILED, main

@@ -11,7 +11,8 @@ from pysphysics.cli import main
 from pysphysics.io import checkpoint as ckpt
 from pysphysics.io.casefile import load_case
 from pysphysics.post.results import read_series
-from pysphysics.runner import RunDirectoryError, run_case
+from pysphysics.rundir import RunDirectoryError
+from pysphysics.runner import run_case
 
 COARSE = ["resolution.dx=0.05", "output.interval=0.02", "output.checkpoint_every=1"]
 

@@ -7,7 +7,8 @@ import pytest
 
 from pysphysics.io import checkpoint as ckpt
 from pysphysics.io.casefile import CaseError, load_case
-from pysphysics.runner import build, run_case, wavemaker
+from pysphysics.boundaries.wavemakers import wavemaker
+from pysphysics.runner import build, run_case
 from pysphysics.waves import transfer_function, wavenumber
 
 # A coarse flume that runs a few hundred steps in seconds; gauges off unless a test asks.

@@ -49,3 +49,32 @@ def read_checkpoint(run_dir):
         raise CheckpointError(f"checkpoint {path} has format {meta.get('format')}, this version "
                               f"reads format {FORMAT}")
     return arrays, meta
+
+
+# Keys whose change does not invalidate a checkpoint: when to stop and what to write.
+RESTART_FREE_KEYS = {("case", "end_time"), ("output", "interval"), ("output", "directory"),
+                     ("output", "checkpoint_every"), ("case", "name")}
+
+
+def _physics_of(case_dict):
+    return {(sec, k): v for sec, table in case_dict.items() if isinstance(table, dict)
+            for k, v in table.items() if (sec, k) not in RESTART_FREE_KEYS}
+
+
+def check_same_case(case_dict: dict, saved_case: dict, run_dir) -> None:
+    """Raise :class:`CheckpointError` unless the case (as a dict of tables) is the one that wrote
+    the checkpoint in ``run_dir``, but for :data:`RESTART_FREE_KEYS`; a checkpoint of an older
+    version that lacks keys added since is named as such."""
+    now = _physics_of(case_dict)
+    then = _physics_of(saved_case)
+    changed = sorted(f"{a}.{b}" for a, b in set(now) | set(then) if now.get((a, b)) != then.get((a, b)))
+    newer = sorted(f"{a}.{b}" for a, b in set(now) - set(then))
+    if newer and len(newer) == len(changed):
+        raise CheckpointError(
+            f"the checkpoint in {run_dir} was written by an older pysphysics, before "
+            f"{', '.join(newer)} existed: this version would not continue the same run; rerun the "
+            f"case, or continue it with the version that wrote it")
+    if changed:
+        raise CheckpointError(
+            f"the case differs from the one that wrote the checkpoint in {run_dir} in "
+            f"{', '.join(changed)}: only case.end_time and the output keys may change on a restart")

@@ -14,7 +14,8 @@ import argparse
 from pathlib import Path
 
 from ..io.casefile import load_case
-from ..runner import run_case, write_json
+from ..rundir import write_json
+from ..runner import run_case
 from .martin_moyce import compare_front, front_series_from_run, plot_front_comparison
 
 DEFAULT_CASE = Path(__file__).resolve().parents[2] / "cases" / "dambreak_2d.toml"

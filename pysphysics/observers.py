@@ -1,0 +1,213 @@
+"""Observers of a run: they are called after every step (``on_step(sim, info)``) and at every
+output time (``on_output(sim)``), and only read the simulation's state.
+
+- :class:`ParticleOutput`: the VTU frames and the PVD collection;
+- :class:`RunLog`: ``run.log``, one line per output time;
+- :class:`StepClock`: the first step's time (compile or cache load) apart from the stepping rate;
+- :class:`Checkpointer`: ``checkpoint.npz`` every N frames;
+- :func:`gauge_recorder`: the case's surface gauges and probes (CSV);
+- :func:`write_failure_files`: the last good state and the offending particles when a guard fires;
+- :class:`Progress`: the progress bar of ``pysphysics run`` on a terminal.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .derived import HEADROOM
+from .io.checkpoint import write_checkpoint
+from .io.files import LineFile
+from .rundir import environment_info
+
+
+class ParticleOutput:
+    """Observer: one VTU per output time plus the PVD collection (rewritten after each frame)."""
+
+    def __init__(self, run_dir: Path, restart_time: float | None = None):
+        from .io.vtk_output import ParticleSeriesWriter
+
+        if restart_time is None:
+            self.writer = ParticleSeriesWriter(run_dir)
+        else:
+            self.writer = ParticleSeriesWriter.reopen(run_dir, restart_time=restart_time)
+
+    def frame(self, sim):
+        p = sim.particles
+        sim.update_pressure()  # the pressure of the state written, not of the last half step
+        self.writer.write(sim.time, p.pos.T, {
+            "Velocity": p.vel.T, "Pressure": sim.pressure, "Density": p.rho, "Mass": p.mass,
+            "Type": p.kind, "Id": p.pid,
+        })
+
+    def on_output(self, sim):
+        self.frame(sim)
+
+    def on_step(self, sim, info):
+        pass
+
+
+class RunLog:
+    """Observer: a plain-text log of the run, one line per output time."""
+
+    def __init__(self, path: Path, setup, append: bool = False):
+        self.path = path
+        self.setup = setup
+        self.t_start = time.perf_counter()
+        self.file = LineFile(path, append=append)
+
+    def write(self, text: str):
+        self.file.write(text.rstrip("\n") + "\n")
+
+    def try_write(self, text: str):
+        """Write a line if the file system lets us; for the lines written while a run ends on a
+        failed write (the log itself may be on the full disk)."""
+        try:
+            self.write(text)
+        except OSError:
+            pass
+
+    def on_output(self, sim):
+        wall = time.perf_counter() - self.t_start
+        self.write(f"t = {sim.time:10.5f} s  step {sim.step_count:8d}  max|v| = {sim.max_speed:8.4f} "
+                   f"m/s  wall {wall:9.2f} s  fluid outside tank {self.setup.fluid_outside_tank()}")
+
+    def on_step(self, sim, info):
+        pass
+
+    def close(self):
+        self.file.close()
+
+
+class StepClock:
+    """Observer: times the first step (numba compile or cache load) apart from the stepping rate
+    of the steps after it."""
+
+    def __init__(self, log: RunLog | None, threads: int):
+        self.log, self.threads = log, threads
+        self.t0 = time.perf_counter()
+        self.startup = 0.0
+        self.steps0 = None
+        self.t_run0 = self.t0
+
+    def on_step(self, sim, info):
+        if self.steps0 is None:
+            self.t_run0 = time.perf_counter()
+            self.startup = self.t_run0 - self.t0
+            self.steps0 = sim.step_count
+            self.log.write(f"environment: {json.dumps(environment_info(self.threads))}")
+            self.log.write(f"first step (compile or cache load + step): {self.startup:.2f} s")
+
+    def on_output(self, sim):
+        pass
+
+    def rate(self, sim) -> float:
+        """Particle-steps per second after the first step."""
+        elapsed = time.perf_counter() - self.t_run0
+        steps = sim.step_count - (self.steps0 if self.steps0 is not None else sim.step_count)
+        return steps * sim.particles.n / elapsed if elapsed > 0 and steps else 0.0
+
+
+class Checkpointer:
+    """Observer: a checkpoint every ``every`` output frames (0: only at the end); ``last_time`` is
+    the simulated time of the newest checkpoint on disk (None: there is none)."""
+
+    def __init__(self, run_dir: Path, case_dict: dict, every: int, last_time: float | None = None):
+        self.run_dir, self.case_dict, self.every, self.count = run_dir, case_dict, every, 0
+        self.last_time = last_time
+
+    def write(self, sim):
+        arrays, meta = sim.checkpoint_state()
+        write_checkpoint(self.run_dir, arrays, {**meta, "case": self.case_dict})
+        self.last_time = sim.time
+
+    def on_output(self, sim):
+        self.count += 1
+        if self.every and self.count % self.every == 0:
+            self.write(sim)
+
+    def on_step(self, sim, info):
+        pass
+
+
+def gauge_recorder(setup, run_dir: Path, restart_time=None):
+    """The observer of the case's [gauges], or None when it names none."""
+    from .io.gauges import GaugeRecorder
+
+    g, case, scene = setup.case.gauges, setup.case, setup.scene
+    dim = case.case.dimensions
+    if not g.surface_x and not g.probe_x:
+        return None
+    surface = [g.surface_x] + ([g.surface_y] if dim == 3 else [])
+    probes = [g.probe_x] + ([g.probe_y] if dim == 3 else []) + [g.probe_z]
+    top = scene.tank_upper[-1] + HEADROOM * (scene.tank_upper[-1] - scene.tank_lower[-1])
+    return GaugeRecorder(run_dir, kernel=case.physics.kernel, h=setup.scheme.h, dim=dim,
+                         interval=g.interval, surface_points=surface, probe_points=probes,
+                         z_range=(float(scene.tank_lower[-1]), float(top)),
+                         still_level=float(scene.water_level), restart_time=restart_time,
+                         surface_walls=g.surface_walls)
+
+
+def write_failure_files(run_dir: Path, sim, failure):
+    """The last good state (before the failing step) and the offending particles, as VTU."""
+    from .io.vtk_output import write_vtu
+
+    t_good, step_good, good = sim.last_good
+    write_vtu(run_dir / "failure_last_good.vtu", good["pos"].T,
+              {"Velocity": good["vel"].T, "Density": good["rho"], "Mass": good["mass"],
+               "Type": good["kind"], "Id": good["pid"]}, time=t_good)
+    p = sim.particles
+    bad = np.asarray(failure.offending, dtype=np.int64)
+    bad = bad[bad < p.n]
+    with np.errstate(all="ignore"):
+        write_vtu(run_dir / "failure_offending.vtu", p.pos[:, bad].T,
+                  {"Velocity": p.vel[:, bad].T, "Density": p.rho[bad], "Type": p.kind[bad],
+                   "Id": p.pid[bad]}, time=sim.time)
+    return t_good, step_good
+
+
+class Progress:
+    """Observer: a one-line progress bar in simulated time (only when stderr is a terminal)."""
+
+    def __init__(self, end_time: float, stream=None, every: float = 0.5):
+        self.end = end_time
+        self.n = 0  # the particle count, read from the simulation at each step
+        self.stream = stream if stream is not None else sys.stderr
+        self.every = every
+        self.t0 = time.perf_counter()
+        self.last = 0.0
+        self.steps0 = None
+        self.time0 = None
+
+    def on_step(self, sim, info):
+        self.n = sim.particles.n
+        now = time.perf_counter()
+        if self.steps0 is None:
+            self.steps0, self.time0, self.t0 = info.step, info.time, now
+            return
+        if now - self.last < self.every:
+            return
+        self.last = now
+        el = now - self.t0
+        rate = (info.step - self.steps0) * self.n / el if el > 0 else 0.0
+        frac = min(info.time / self.end, 1.0)
+        speed = (info.time - self.time0) / el if el > 0 else 0.0
+        eta = (self.end - info.time) / speed if speed > 0 else math.inf
+        bar = "#" * int(30 * frac)
+        self.stream.write(
+            f"\r[{bar:<30}] t = {info.time:.4f}/{self.end:g} s  step {info.step}  "
+            f"{rate / 1e6:.2f} M particle-steps/s  ETA {eta:6.0f} s "
+        )
+        self.stream.flush()
+
+    def on_output(self, sim):
+        pass
+
+    def close(self):
+        self.stream.write("\n")
+        self.stream.flush()
