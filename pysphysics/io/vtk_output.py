@@ -49,7 +49,14 @@ import numpy as np
 
 from .files import atomic_write_text
 
-__all__ = ["ParticleSeriesWriter", "read_pvd", "write_vtu", "pad_to_3d"]
+__all__ = ["ParticleSeriesWriter", "ResultsError", "read_pvd", "write_vtu", "pad_to_3d"]
+
+
+class ResultsError(ValueError):
+    """A result file or run directory is missing, empty, truncated or corrupt; the message names it.
+
+    Defined here, with the writer and the PVD reader, so that the post-processing readers
+    (:mod:`pysphysics.post.results`) import it from below."""
 
 VTK_VERTEX = 1
 _BLOCK_SIZE = 32768  # uncompressed bytes per zlib block (VTK's default)
@@ -236,9 +243,8 @@ def read_pvd(pvd_path: str | os.PathLike) -> list[tuple[float, Path]]:
     directory holding the ``.pvd`` (as ParaView does). The input is not trusted: a missing, empty
     or non-XML file, one that is not a VTK Collection, lists no ``DataSet``, has an entry without a
     finite ``timestep`` or a ``file``, or names files that do not exist raises
-    :class:`pysphysics.post.results.ResultsError` (a ``ValueError``) naming the ``.pvd``.
+    :class:`ResultsError` (a ``ValueError``) naming the ``.pvd``.
     """
-    from pysphysics.post.results import ResultsError
 
     pvd_path = Path(pvd_path)
     out = []
@@ -265,7 +271,6 @@ def _is_file(path: Path) -> bool:
 def _read_pvd_raw(pvd_path: Path) -> list[tuple[float, str]]:
     """``[(timestep, file attribute), ...]`` of a ``.pvd``; raises ResultsError (a ValueError)
     if the file is missing, empty, not XML or not a well-formed VTK Collection."""
-    from pysphysics.post.results import ResultsError
 
     what = f"PVD file '{pvd_path}'"
     try:

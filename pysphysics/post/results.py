@@ -25,13 +25,9 @@ from typing import Iterator
 
 import numpy as np
 
-from pysphysics.io.vtk_output import read_pvd
+from pysphysics.io.vtk_output import ResultsError, read_pvd
 
 __all__ = ["ResultsError", "Frame", "read_frame", "iter_series", "read_series", "series_index", "points_2d", "vector_2d"]
-
-
-class ResultsError(ValueError):
-    """A result file or run directory is missing, empty, truncated or corrupt; the message names it."""
 
 
 @dataclass
