@@ -3,14 +3,14 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-REFDATA = REPO.parent / "shared" / "refdata"
+# The reference data the default suite compares with, shipped in the repository (tests/data); the
+# slow validation runs read the full collection beside the repository (shared/refdata).
+TEST_DATA = REPO / "tests" / "data"
 
 
 @pytest.fixture(scope="session")
 def refdata():
-    if not REFDATA.is_dir():
-        pytest.skip(f"reference data not found at {REFDATA}")
-    return REFDATA
+    return TEST_DATA
 
 
 @pytest.fixture(scope="session")

@@ -1,6 +1,6 @@
 """Wave theory (pysphysics.waves): dispersion, Biesel transfer functions, second order, warnings.
 
-Reference data: shared/refdata/wavemaker_biesel_transfer_functions.csv (6 decimals). The second-order
+Reference data: tests/data/wavemaker_biesel_transfer_functions.csv (from shared/refdata) (6 decimals). The second-order
 piston correction of Madsen (1971) is checked against an independent re-derivation and against a
 full second-order wavemaker computation written here (``_full_second_order_piston``).
 """
@@ -17,15 +17,12 @@ import pytest
 from pysphysics import waves
 
 G = 9.81
-REFDATA = Path(__file__).resolve().parents[2] / "shared" / "refdata"
-CSV = REFDATA / "wavemaker_biesel_transfer_functions.csv"
+CSV = Path(__file__).resolve().parent / "data" / "wavemaker_biesel_transfer_functions.csv"
 CSV_HALF_ULP = 5e-7 + 1e-12  # the CSV has 6 decimals
 
 
 @pytest.fixture(scope="module")
 def ref():
-    if not CSV.exists():
-        pytest.skip(f"reference data {CSV} not found (shared/refdata is not checked out here)")
     rows = [line for line in CSV.read_text().splitlines() if line.strip() and line[0] != "#"]
     names = rows[0].split(",")
     table = np.array([[float(v) for v in row.split(",")] for row in rows[1:]])
