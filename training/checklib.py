@@ -7,8 +7,16 @@ prints one line per comparison:
     PASS  front, mean error after the time shift: 1.58 % (expected < 3 %: ...)
 
 It exits 0 when every comparison passes, 1 when one fails and 2 when the input is not usable (no
-run directory, a run still going, ...). ``--quick`` selects the looser tolerances of the
-shortened exercise (coarse dx, short end time); each check says what they are and why.
+run directory, a run still going, a particle frame or gauge file that is missing, truncated,
+corrupt or not written by pysphysics, ...), with one message naming the file and what is wrong.
+``--quick`` selects the looser tolerances of the shortened exercise (coarse dx, short end time);
+each check says what they are and why.
+
+Unusable files: the package's readers raise :class:`pysphysics.post.results.ResultsError` with a
+message naming the file (missing, empty, truncated, corrupt, not an UnstructuredGrid), and
+:func:`read_frame` / :func:`particle_frames` add the point arrays a check reads (a valid VTU from
+another program has none of them); :func:`run_main` turns both that and :class:`InputError` into
+the message and exit code 2.
 
 Nothing here is part of the solver: it only reads what ``pysphysics run`` wrote, with the
 package's own readers (``pysphysics.post.results``, ``pysphysics.io.gauges``).
@@ -167,11 +175,35 @@ def pct(x: float) -> str:
     return f"{100 * x:.2f} %"
 
 
+def read_frame(path, time: float | None = None, need=()):
+    """One particle frame (:func:`pysphysics.post.results.read_frame`) with the point arrays
+    ``need`` checked: a ResultsError naming the file if it is unreadable or lacks one of them."""
+    from pysphysics.post.results import read_frame as read
+    from pysphysics.post.results import require_arrays
+
+    frame = read(path, time=time)
+    require_arrays(frame, need)
+    return frame
+
+
+def particle_frames(run_dir, need=()):
+    """The frames of a run one by one (:func:`pysphysics.post.results.iter_series`), each with the
+    point arrays ``need`` checked as in :func:`read_frame`."""
+    from pysphysics.post.results import iter_series, require_arrays
+
+    for frame in iter_series(run_dir):
+        require_arrays(frame, need)
+        yield frame
+
+
 def run_main(fn, argv=None) -> int:
-    """Call ``fn(argv)``, turning an InputError into a message and exit code 2."""
+    """Call ``fn(argv)``, turning an InputError, or a ResultsError (a result file that cannot be
+    used; the message names it), into a message and exit code 2."""
+    from pysphysics.post.results import ResultsError
+
     try:
         return fn(argv)
-    except InputError as e:
+    except (InputError, ResultsError) as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
 
@@ -210,8 +242,14 @@ def surface_gauges(run_dir: Path):
     if not path.is_file():
         raise InputError(f"{run_dir} has no gauges/{SURFACE_FILE}: the case named no surface "
                          "gauges ([gauges] surface_x)")
-    series = read_gauges(path)
-    return [(float(name.rsplit("=", 1)[1]), series.time, z) for name, z in series.columns.items()]
+    try:
+        series = read_gauges(path)
+        return [(float(name.rsplit("=", 1)[1]), series.time, z) for name, z in series.columns.items()]
+    except OSError as e:
+        raise InputError(f"{path} cannot be read: {e.strerror or e}") from None
+    except (ValueError, IndexError) as e:  # not numbers, a row cut short, not our header
+        raise InputError(f"{path} is not a readable gauge record (truncated, or not written by "
+                         f"pysphysics?): {e}") from None
 
 
 def measured_waves(case, run_dir: Path, periods: float | None):

@@ -18,8 +18,13 @@ Every command writes under ``RUNDIR/post/<command>/`` unless ``--out`` is given,
 bar over the frames on stderr when stderr is a terminal, processes the frames listed in
 ``particles.pvd`` (so a run that stopped midway, or is still running, is processed up to its last
 complete frame), and exits with 0, or with 2 and a one-line message on bad input (missing or
-invalid run directory, unknown field, malformed coordinates), 5 when an output cannot be written,
-130 on Ctrl-C.
+invalid run directory, unknown field, malformed coordinates, a request beyond the size limits),
+5 when an output cannot be written, 130 on Ctrl-C.
+
+Size limits (:mod:`pysphysics.post.limits`): each command sizes its request from the geometry,
+the frames and the fields before it builds a point or reads more than the first frame -- points of
+one geometry, output bytes of all frames, working memory against the memory available -- and
+refuses beyond a limit with the sizes and a spacing / point count / ``--every`` that fits.
 """
 
 from __future__ import annotations
@@ -121,6 +126,34 @@ class FrameProgress:
 # --------------------------------------------------------------------------------------------------
 # parsers
 # --------------------------------------------------------------------------------------------------
+def _limits_epilog(command: str) -> str:
+    """The --help text of a command's size limits (from the constants, so it stays true)."""
+    from . import limits
+
+    pts = limits.count_text(limits.MAX_POINTS)
+    out = limits.bytes_text(limits.MAX_OUTPUT_BYTES)
+    what = {
+        "probe": f"at most {pts} points per line, {out} of output in all (VTP + CSV: ~150 bytes "
+                 "per line point and frame with Pressure) and the memory available here; "
+                 "coarsen with a smaller --n or --every K",
+        "grid": f"at most {pts} grid points, {out} of output for all frames (8 bytes per value: "
+                "~40 bytes per point and frame with Pressure,Velocity) and the memory available "
+                "here (~24 bytes per coordinate and value of a point); coarsen with a larger "
+                "--spacing, a smaller --n or --box, or --every K",
+        "surface": f"the contouring grid (spacing dx/2 over the fluid plus one support) at most "
+                   f"{pts} points and within the memory available here (~100 bytes per point), "
+                   f"{out} of output; coarsen with a larger --spacing",
+        "integrate": f"the quadrature of each --flux / --force segment (cells of dx/4, dx/2) at "
+                     f"most {pts} points and within the memory available here; use shorter "
+                     "segments",
+        "render": f"images of at most {limits.count_text(limits.MAX_IMAGE_PIXELS)} pixels, {out} "
+                  "of output (~1 byte per pixel and frame) and the memory available here (a GIF "
+                  "keeps every frame: 3 bytes per pixel); fewer frames with --every K or --time T",
+    }[command]
+    return (f"Size limits, checked before anything is computed (exit 2 beyond them, with the sizes "
+            f"and what fits): {what}. See docs/postprocessing.md, 'Size limits'.")
+
+
 def add_post_parsers(subparsers) -> None:
     """Register probe, grid, surface, integrate and render on an ``add_subparsers()`` object."""
     common = argparse.ArgumentParser(add_help=False)
@@ -135,7 +168,8 @@ def add_post_parsers(subparsers) -> None:
                             help="with --plot: a (time, value) series to compare with")
 
     p = subparsers.add_parser(
-        "probe", parents=[common], help="interpolate fields at points / along lines",
+        "probe", parents=[common], epilog=_limits_epilog("probe"),
+        help="interpolate fields at points / along lines",
         description="SPH interpolation of saved fields at points or along lines, per output time: "
                     "VTP + PVD, and CSV (points: one wide CSV like the live probes; lines: one long "
                     "CSV per line).")
@@ -154,7 +188,8 @@ def add_post_parsers(subparsers) -> None:
     plot_options(p, "the point probes")
 
     g = subparsers.add_parser(
-        "grid", parents=[common], help="interpolate fields on a grid or plane (VTI)",
+        "grid", parents=[common], epilog=_limits_epilog("grid"),
+        help="interpolate fields on a grid or plane (VTI)",
         description="SPH interpolation of saved fields on a regular grid (2D: the x-z region; 3D: a "
                     "box) or a 3D plane, per output time: VTI + PVD.")
     g.add_argument("--box", metavar="X0,Z0:X1,Z1", help="grid filling this box (3D: X0,Y0,Z0:X1,Y1,Z1)")
@@ -167,7 +202,8 @@ def add_post_parsers(subparsers) -> None:
     g.add_argument("--name", default=None, help="name of the outputs (default 'grid' / 'plane')")
 
     s = subparsers.add_parser(
-        "surface", parents=[common], help="free surface: line/mesh (VTP) and gauges (CSV)",
+        "surface", parents=[common], epilog=_limits_epilog("surface"),
+        help="free surface: line/mesh (VTP) and gauges (CSV)",
         description="The 0.5 level of the fluid fraction: as a polyline (2D) / triangle mesh (3D) "
                     "per output time (VTP + PVD), and its height at gauges (CSV in the format of "
                     "the live gauges).")
@@ -180,7 +216,8 @@ def add_post_parsers(subparsers) -> None:
     plot_options(s, "the gauges")
 
     i = subparsers.add_parser(
-        "integrate", parents=[common], help="volume in a box, flow rate, wall force (CSV)",
+        "integrate", parents=[common], epilog=_limits_epilog("integrate"),
+        help="volume in a box, flow rate, wall force (CSV)",
         description="Time series of integrals (one CSV): fluid volume in a box, flow rate through a "
                     "line (3D: rectangle O:U:V), pressure force on a wall segment. See "
                     "docs/postprocessing.md for the equations.")
@@ -196,7 +233,8 @@ def add_post_parsers(subparsers) -> None:
     plot_options(i, "the series")
 
     r = subparsers.add_parser(
-        "render", parents=[common], help="PNG snapshots / GIF animation of the particles",
+        "render", parents=[common], epilog=_limits_epilog("render"),
+        help="PNG snapshots / GIF animation of the particles",
         description="Particles coloured by a field (fluid; boundary grey): one PNG per frame, or "
                     "with --gif/--mp4 one animation.")
     r.add_argument("--field", default="Pressure",
@@ -219,34 +257,52 @@ def _out_dir(args, run, command: str) -> Path:
 
 
 def _probe(args, run, progress) -> list:
-    from .sample import line_probe, points_probe, sample_run
+    from . import limits
+    from .sample import line_probe, points_probe, probe_size, probes_size, sample_run
 
     if args.n < 2:
         raise InputError(f"--n {args.n}: a line needs at least 2 points")
-    probes = []
     pts = [parse_point(t, run.dim, "--point") for t in args.point]
     for t in args.points:
         pts += parse_points(t, run.dim, what="--points list")
-    if pts:
-        probes.append(points_probe(pts, run.dim, args.name or "points"))
-    base = args.name or "line"
-    for k, t in enumerate(args.line, 1):
-        p0, p1 = parse_points(t, run.dim, 2, "--line")
-        probes.append(line_probe(p0, p1, args.n, run.dim, base if k == 1 else f"{base}_{k}"))
-    if not probes:
+    lines = [parse_points(t, run.dim, 2, "--line") for t in args.line]
+    if not (pts or lines):
         raise InputError("probe needs --point, --points or --line")
-    if len({p.name for p in probes}) != len(probes):
-        raise InputError("--name would give two outputs the same name; drop it or probe one geometry")
     if args.reference and not args.plot:
         raise InputError("--reference is for --plot")
+    if args.plot and not pts:
+        raise InputError("--plot draws point probes against time; give --point/--points")
     fields = _fields(args) or ["Pressure"]
+    frames = run.select(args.every)
+
+    # sized before a point is built: the lines' --n is what can be too big
+    def size_at(n: int):
+        return probes_size(([probe_size("points", len(pts), run.dim, fields)] if pts else [])
+                           + [probe_size("line", n, run.dim, fields)] * len(lines))
+
+    def advice(excess) -> str:
+        fit = limits.largest_count(size_at, args.n, len(frames)) if lines else None
+        text = (f"Use fewer points per line: --n {fit} fits" if fit and fit < args.n else
+                "Use fewer points" + (" per line (--n)" if lines else ""))
+        every = limits.every_for(size_at(args.n), len(frames), args.every, run.select)
+        return text + ", or fewer frames (" + (f"--every {every}" if every else "--every K") + ")"
+
+    parts = ([f"{len(pts)} point{'s' * (len(pts) != 1)}"] if pts else []) + (
+        [f"{len(lines)} line{'s' * (len(lines) != 1)} of {limits.count_text(args.n)} points"]
+        if lines else [])
+    limits.check(f"the probe ({' and '.join(parts)}; {', '.join(fields)})", size_at(args.n),
+                 len(frames), advice)
+    probes = [points_probe(pts, run.dim, args.name or "points")] if pts else []
+    base = args.name or "line"
+    for k, (p0, p1) in enumerate(lines, 1):
+        probes.append(line_probe(p0, p1, args.n, run.dim, base if k == 1 else f"{base}_{k}"))
+    if len({p.name for p in probes}) != len(probes):
+        raise InputError("--name would give two outputs the same name; drop it or probe one geometry")
     out_dir = _out_dir(args, run, "probe")
-    made = sample_run(run, probes, fields, out_dir, args.correction, run.select(args.every), progress)
+    made = sample_run(run, probes, fields, out_dir, args.correction, frames, progress)
     if args.plot:
         from .render import plot_timeseries
 
-        if not pts:
-            raise InputError("--plot draws point probes against time; give --point/--points")
         csv = out_dir / f"{probes[0].name}.csv"
         made.append(plot_timeseries(csv, csv.with_suffix(".png"), reference=args.reference,
                                     title=f"{run.name}: {probes[0].name}"))
@@ -254,7 +310,8 @@ def _probe(args, run, progress) -> list:
 
 
 def _grid(args, run, progress) -> list:
-    from .sample import grid_probe, plane_probe, sample_run
+    from . import limits
+    from .sample import grid_probe, plane_probe, probe_size, sample_run
 
     if bool(args.box) == bool(args.plane):
         raise InputError("grid needs exactly one of --box or --plane")
@@ -262,32 +319,67 @@ def _grid(args, run, progress) -> list:
         raise InputError("give --spacing or --n, not both")
     if args.spacing is not None and not (args.spacing > 0 and math.isfinite(args.spacing)):
         raise InputError(f"--spacing {args.spacing}: expected a positive length in m")
+    fields = _fields(args) or ["Pressure", "Velocity"]
+    frames = run.select(args.every)
     if args.box:
         lo, hi = parse_points(args.box, run.dim, 2, "--box")
-        shape = _counts(args.n, run.dim, "--n") if args.n else None
-        spacing = None if shape else (args.spacing or run.dx)
-        probe = grid_probe(lo, hi, run.dim, spacing, shape, args.name or "grid")
+        extents = [b - a for a, b in zip(lo, hi)]
+        kind, name, region = "grid", args.name or "grid", "a smaller --box"
     else:
         if run.dim != 3:
             raise InputError("--plane is for 3D runs; in 2D the plane is the x-z region: use --box")
         o, u, v = parse_points(args.plane, 3, 3, "--plane")
-        if args.n:
-            shape = _counts(args.n, 2, "--n")
-        else:
-            import numpy as np
+        extents = [math.hypot(*e) for e in (u, v)]
+        kind, name, region = "plane", args.name or "plane", "a smaller --plane"
 
-            d = args.spacing or run.dx
-            shape = [max(int(math.ceil(np.linalg.norm(e) / d - 1e-9)) + 1, 2) for e in (u, v)]
-        probe = plane_probe(o, u, v, shape, 3, args.name or "plane")
-    if probe.m > 20_000_000:
-        raise InputError(f"the grid has {probe.m} points; choose a coarser --spacing")
-    fields = _fields(args) or ["Pressure", "Velocity"]
-    return sample_run(run, [probe], fields, _out_dir(args, run, "grid"), args.correction,
-                      run.select(args.every), progress)
+    # sized from the counts alone, before a point is built (a spacing too fine by 1000x asks for
+    # 10^9 points in 2D: tens of GB)
+    def size_of(shape):
+        return probe_size(kind, limits.product(shape), run.dim, fields)
+
+    if args.n:
+        shape = _counts(args.n, len(extents), "--n")
+
+        def scaled(c):  # c >= 1: every count divided by c
+            return [max(int(n / c), 2) for n in shape]
+
+        def fix() -> str:
+            largest = max(shape) / 2 if max(shape) < 1e300 else math.inf  # all counts 2 (or none)
+            c = limits.coarsest_spacing(lambda c: size_of(scaled(c)), 1.0, len(frames), largest)
+            return (f"Use fewer points per axis: --n {','.join(str(n) for n in scaled(c))} fits"
+                    if c else "Use fewer points per axis (--n)")
+    else:
+        spacing = args.spacing or run.dx
+        shape = limits.axis_counts(extents, spacing)
+
+        def fix() -> str:
+            s = limits.coarsest_spacing(lambda s: size_of(limits.axis_counts(extents, s)), spacing,
+                                        len(frames), max(max(extents), spacing))
+            if not s:
+                return "Use a larger --spacing"
+            fit = limits.axis_counts(extents, s)
+            return (f"Use a larger spacing: --spacing {s:g} m ("
+                    f"{' x '.join(limits.count_text(n) for n in fit)} points) fits")
+
+    def advice(excess) -> str:
+        every = limits.every_for(size_of(shape), len(frames), args.every, run.select)
+        return (f"{fix()}, or {region}, or fewer frames ("
+                + (f"--every {every}" if every else "--every K") + ")")
+
+    limits.check(f"the {kind} '{name}' ({' x '.join(limits.count_text(n) for n in shape)} points; "
+                 f"{', '.join(fields)})", size_of(shape), len(frames), advice)
+    if args.box:
+        probe = grid_probe(lo, hi, run.dim, None, shape, name)
+    else:
+        probe = plane_probe(o, u, v, shape, 3, name)
+    return sample_run(run, [probe], fields, _out_dir(args, run, "grid"), args.correction, frames,
+                      progress)
 
 
 def _surface(args, run, progress) -> list:
-    from .surface import surface_gauges, surface_run
+    from . import limits
+    from .surface import (DEFAULT_SPACING, surface_estimate, surface_gauges, surface_run,
+                          surface_size)
 
     if args.spacing is not None and not (args.spacing > 0 and math.isfinite(args.spacing)):
         raise InputError(f"--spacing {args.spacing}: expected a positive length in m")
@@ -300,6 +392,26 @@ def _surface(args, run, progress) -> list:
     gauges = [parse_point(t, run.dim - 1, "--gauge position") for t in args.gauge]
     out_dir = _out_dir(args, run, "surface")
     frames = run.select(args.every)
+    spacing = args.spacing or DEFAULT_SPACING * run.dx
+    # the contouring grid of every frame covers the fluid plus one support: estimated from all the
+    # particles (the tank) of the first frame before any grid is built; each frame's is checked too
+    first = run.frame(frames[0]) if not args.no_line else None
+
+    def size_at(s: float):
+        return surface_size(surface_estimate(first, s) if first else [], run.dim, len(gauges))
+
+    def advice(excess) -> str:
+        s = limits.coarsest_spacing(size_at, spacing, len(frames), 1e3 * spacing) if first else None
+        every = limits.every_for(size_at(spacing), len(frames), args.every, run.select)
+        return ((f"Use a larger spacing: --spacing {s:g} m fits" if s else "Use a larger --spacing")
+                + " (the default, dx/2, resolves the surface), or fewer frames ("
+                + (f"--every {every}" if every else "--every K") + ")")
+
+    counts = surface_estimate(first, spacing) if first else []
+    limits.check("the free surface" + (f" (a contouring grid of about "
+                                        f"{' x '.join(limits.count_text(n) for n in counts)} points "
+                                        f"at spacing {spacing:g} m)" if first else ""),
+                 size_at(spacing), len(frames), advice)
     made = []
     if gauges:
         made.append(surface_gauges(run, [g[0] for g in gauges] if run.dim == 2 else gauges,
@@ -317,7 +429,8 @@ def _surface(args, run, progress) -> list:
 
 
 def _integrate(args, run, progress) -> list:
-    from .integrals import Box, Segment, integrate_run
+    from . import limits
+    from .integrals import FLUX_CELL, FORCE_CELL, Box, Segment, integrals_size, integrate_run
 
     dim = run.dim
 
@@ -335,9 +448,16 @@ def _integrate(args, run, progress) -> list:
         raise InputError("integrate needs --volume, --flux or --force")
     if args.reference and not args.plot:
         raise InputError("--reference is for --plot")
+    frames = run.select(args.every)
+    n = len(fluxes) + len(forces)
+    limits.check(f"the quadrature of {n} --flux/--force segment{'s' * (n != 1)} (cells of at "
+                 f"most {FLUX_CELL:g} dx and {FORCE_CELL:g} dx)",
+                 integrals_size(run, boxes, fluxes, forces), len(frames),
+                 "Use shorter --flux lines and --force segments (one support past the water is "
+                 "enough), or fewer frames (--every K)")
     out_dir = _out_dir(args, run, "integrate")
-    csv = integrate_run(run, out_dir / f"{args.name}.csv", boxes, fluxes, forces,
-                        run.select(args.every), args.correction, progress)
+    csv = integrate_run(run, out_dir / f"{args.name}.csv", boxes, fluxes, forces, frames,
+                        args.correction, progress)
     made = [csv]
     if args.plot:
         from .render import plot_timeseries
@@ -348,10 +468,15 @@ def _integrate(args, run, progress) -> list:
 
 
 def _render(args, run, progress) -> list:
-    from .render import animate, snapshot
+    from .render import (ANIMATION_DPI, ANIMATION_WIDTH, SNAPSHOT_DPI, SNAPSHOT_WIDTH, animate,
+                         check_image, snapshot, view)
 
     if args.gif and args.mp4:
         raise InputError("choose --gif or --mp4")
+    if not (args.fps > 0 and math.isfinite(args.fps)):
+        raise InputError(f"--fps {args.fps}: expected a positive number of frames per second")
+    if args.time is not None and not math.isfinite(args.time):
+        raise InputError(f"--time {args.time}: expected a time in s")
     vmin = vmax = None
     if args.range:
         vmin, vmax = parse_point(args.range, 2, "--range")
@@ -360,6 +485,13 @@ def _render(args, run, progress) -> list:
     frames = run.select(args.every, args.time)
     first = run.frame(frames[0])
     first.check_fields(["Velocity" if args.field == "Speed" else args.field])
+    # sized from the first frame's view before a figure is made (an animation's view, the union
+    # over the frames, is checked again by animate)
+    anim = "gif" if args.gif else "mp4" if args.mp4 else None
+    width, dpi = (ANIMATION_WIDTH, ANIMATION_DPI) if anim else (SNAPSHOT_WIDTH, SNAPSHOT_DPI)
+    check_image(*view(first), width, dpi, len(frames), anim,
+                what=f"rendering {len(frames)} frame{'s' * (len(frames) != 1)}",
+                advice="fewer frames (--every K), or one (--time T)")
     out_dir = _out_dir(args, run, "render")
     if args.gif or args.mp4:
         out = out_dir / f"{args.field}.{'gif' if args.gif else 'mp4'}"

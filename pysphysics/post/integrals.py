@@ -59,10 +59,11 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
+from pysphysics.post import limits
 from pysphysics.post.rundata import FrameState, Run
 
 __all__ = ["Box", "Segment", "fluid_volume", "flow_rate", "wall_force", "integrate_run",
-           "FORCE_OFFSET", "FORCE_MIN_FRACTION", "FLUX_CELL", "FORCE_CELL"]
+           "integrals_size", "FORCE_OFFSET", "FORCE_MIN_FRACTION", "FLUX_CELL", "FORCE_CELL"]
 
 #: Distance of the pressure probes from the wall, in dx (see the module docstring).
 FORCE_OFFSET = 1.5
@@ -136,10 +137,12 @@ class Segment:
 
     @property
     def measure(self) -> float:
-        """Length (2D) or area (3D)."""
-        if self.dim == 2:
-            return float(np.linalg.norm(self.edges[0]))
-        return float(np.linalg.norm(np.cross(self.edges[0], self.edges[1])))
+        """Length (2D) or area (3D); inf where it overflows (a segment that large is then refused
+        by the size limits, not by a warning)."""
+        with np.errstate(over="ignore", invalid="ignore"):
+            if self.dim == 2:
+                return float(np.linalg.norm(self.edges[0]))
+            return float(np.linalg.norm(np.cross(self.edges[0], self.edges[1])))
 
     @property
     def normal(self) -> np.ndarray:
@@ -149,9 +152,21 @@ class Segment:
         c = np.cross(self.edges[0], self.edges[1])
         return c / np.linalg.norm(c)
 
+    def quadrature_counts(self, cell: float) -> list:
+        """Cells along each edge of the midpoint rule with cells of at most ``cell``: exact
+        integers, ``math.inf`` where that overflows (nothing is allocated)."""
+        out = []
+        for e in self.edges:
+            q = math.hypot(*e) / cell
+            out.append(max(math.ceil(q - 1e-9), 1) if math.isfinite(q) else math.inf)
+        return out
+
     def quadrature(self, cell: float) -> tuple[np.ndarray, np.ndarray]:
         """Midpoint rule with cells of at most ``cell``: points (dim, m) and weights (m,)."""
-        counts = [max(int(math.ceil(np.linalg.norm(e) / cell - 1e-9)), 1) for e in self.edges]
+        counts = self.quadrature_counts(cell)
+        limits.check_points(limits.product(counts), f"the quadrature of {self.label('the segment')} "
+                            f"({' x '.join(limits.count_text(n) for n in counts)} cells of at most "
+                            f"{cell:g} m)", "Use a shorter segment")
         u = [(np.arange(n) + 0.5) / n for n in counts]
         grid = np.meshgrid(*u, indexing="ij")
         pts = self.origin[:, None] + sum(e[:, None] * g.ravel()[None, :]
@@ -206,6 +221,24 @@ def wall_force(state: FrameState, seg: Segment, interp=None, correction: str = "
     return force, float(np.sum(w[wet]))
 
 
+def integrals_size(run: Run, volumes: Sequence[Box] = (), fluxes: Sequence[Segment] = (),
+                   forces: Sequence[Segment] = ()) -> limits.Size:
+    """What one frame of :func:`integrate_run` costs (see :mod:`pysphysics.post.limits`): the
+    quadrature points of the largest segment; the working memory of all (a flux: the points, the
+    cell coordinates, the velocity, phi, the weights, 2 dim + 3 values a point; a force: the points
+    and, on each side, the offset points, the pressure, phi and the values, 3 dim + 9); one CSV
+    row (the boxes' volume and mass, the flow rates, the force components and F_n)."""
+    dim = run.dim
+    flux = [limits.product(s.quadrature_counts(FLUX_CELL * run.dx)) for s in fluxes]
+    force = [limits.product(s.quadrature_counts(FORCE_CELL * run.dx)) for s in forces]
+    per_value = limits.WORK_BYTES_PER_VALUE
+    columns = 1 + 2 * len(volumes) + len(fluxes) + (dim + 1) * len(forces)
+    return limits.Size(points=max(flux + force, default=0),
+                       work_bytes=sum(flux) * per_value * (2 * dim + 3)
+                       + sum(force) * per_value * (3 * dim + 9),
+                       file_bytes=columns * limits.CSV_BYTES_PER_VALUE)
+
+
 def integrate_run(run: Run, out_csv: str | os.PathLike, volumes: Sequence[Box] = (),
                   fluxes: Sequence[Segment] = (), forces: Sequence[Segment] = (),
                   frames: Iterable[int] | None = None, correction: str = "shepard",
@@ -217,6 +250,9 @@ def integrate_run(run: Run, out_csv: str | os.PathLike, volumes: Sequence[Box] =
     if not (volumes or fluxes or forces):
         raise ValueError("nothing to integrate: give a box (volume), a flux line or a force segment")
     frames = list(run.select() if frames is None else frames)
+    limits.check("the quadrature of the flux and force segments",
+                 integrals_size(run, volumes, fluxes, forces), len(frames),
+                 "Use shorter flux lines and force segments, or fewer frames")
     dim = run.dim
     L = "m^2" if dim == 2 else "m^3"
     Q = "m^2/s" if dim == 2 else "m^3/s"

@@ -17,6 +17,7 @@ plots of post-processing CSVs against a reference.
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import shutil
@@ -25,9 +26,16 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
+from pysphysics.post import limits
 from pysphysics.post.rundata import FrameState, Run, unit_of
 
-__all__ = ["snapshot", "animate", "plot_timeseries", "read_reference", "frame_values"]
+__all__ = ["snapshot", "animate", "plot_timeseries", "read_reference", "frame_values",
+           "figure_size", "image_pixels", "render_size", "check_image", "view",
+           "SNAPSHOT_DPI", "SNAPSHOT_WIDTH", "ANIMATION_DPI", "ANIMATION_WIDTH"]
+
+#: Snapshots (PNG): 9 inches wide at 120 dpi, 1080 pixels; animations 8 inches at 90 dpi, 720.
+SNAPSHOT_DPI, SNAPSHOT_WIDTH = 120, 9.0
+ANIMATION_DPI, ANIMATION_WIDTH = 90, 8.0
 
 
 def _pyplot():
@@ -113,6 +121,59 @@ def _draw_surface(ax, state: FrameState) -> None:
         ax.legend(loc="upper right", fontsize=8)
 
 
+def figure_size(xlim, zlim, width_in: float) -> tuple[float, float]:
+    """Figure (width, height) in inches for the view ``xlim`` x ``zlim`` at equal aspect: the
+    height follows the view's aspect (at least 2.5 in), plus room for the title and labels."""
+    aspect = (zlim[1] - zlim[0]) / (xlim[1] - xlim[0])
+    return width_in, max(2.5, width_in * 0.8 * aspect + 0.8)
+
+
+def image_pixels(xlim, zlim, width_in: float, dpi: float) -> tuple:
+    """(width, height) in pixels of the image of that view (``math.inf`` where it overflows)."""
+    def px(inches):
+        v = inches * dpi
+        return math.ceil(v) if math.isfinite(v) else math.inf
+    return tuple(px(v) for v in figure_size(xlim, zlim, width_in))
+
+
+def render_size(shape, animation: str | None = None, frames: int = 1) -> limits.Size:
+    """What rendering costs (see :mod:`pysphysics.post.limits`): images of ``shape`` pixels, one
+    file per frame or one animation (``"gif"``: PillowWriter keeps every frame in memory until the
+    file is written, ``"mp4"``: streamed to ffmpeg)."""
+    w, h = shape
+    pixels = math.inf if math.inf in (w, h) else w * h
+    work = pixels * limits.IMAGE_WORK_BYTES_PER_PIXEL
+    if animation == "gif":
+        work += frames * pixels * limits.GIF_BYTES_PER_PIXEL
+    return limits.Size(points=pixels, file_bytes=pixels * limits.IMAGE_FILE_BYTES_PER_PIXEL,
+                       work_bytes=work, max_points=limits.MAX_IMAGE_PIXELS)
+
+
+def view(state: FrameState) -> tuple:
+    """(xlim, zlim) of a frame's picture: the particles' extent plus 2 dx on every side."""
+    return _limits(_bounds(state), state.run)
+
+
+def check_image(xlim, zlim, width_in, dpi, frames: int | None = None, animation: str | None = None,
+                what: str = "the picture", advice: str = "") -> None:
+    """Refuse (:class:`~pysphysics.post.limits.TooBig`) an image, series or animation of the view
+    ``xlim`` x ``zlim`` beyond the limits, before a figure is made."""
+    shape = image_pixels(xlim, zlim, width_in, dpi)
+    size = render_size(shape, animation, frames or 1)
+    where = (f"the view x = {xlim[0]:.4g}..{xlim[1]:.4g} m, z = {zlim[0]:.4g}..{zlim[1]:.4g} m "
+             f"(the particles' extent plus 2 dx) at {width_in:g} in x {dpi:g} dpi")
+
+    def fix(excess) -> str:
+        far = ("An image this tall or wide comes from particles far from the water (a frame's "
+               "extent shows them in ParaView)" if "points" in excess else "")
+        more = f"render {advice}" if advice and set(excess) - {"points"} else ""
+        text = "; ".join(t for t in (far, more) if t) or "render fewer frames"
+        return text[0].upper() + text[1:]
+
+    limits.check(f"{what} ({' x '.join(limits.count_text(n) for n in shape)} pixels: {where})",
+                 size, frames, fix, unit="pixels")
+
+
 def _bounds(state: FrameState):
     x, z = _xz(state)
     return (float(x.min()), float(z.min())), (float(x.max()), float(z.max()))
@@ -120,19 +181,18 @@ def _bounds(state: FrameState):
 
 def snapshot(state: FrameState, out_png: str | os.PathLike, field: str = "Pressure",
              vmin: float | None = None, vmax: float | None = None, cmap: str = "viridis",
-             dpi: int = 120, width_in: float = 9.0, surface: bool = False) -> Path:
+             dpi: int = SNAPSHOT_DPI, width_in: float = SNAPSHOT_WIDTH, surface: bool = False) -> Path:
     """PNG of one frame's particles coloured by ``field`` (see the module docstring); with
     ``surface`` (2D) the free surface is drawn over them."""
+    xlim, zlim = view(state)
+    check_image(xlim, zlim, width_in, dpi, what=f"the picture of t = {state.time:g} s")
     plt = _pyplot()
     vals = frame_values(state, field)[state.fluid]
     if vmin is None or vmax is None:
         lo, hi = _robust_range([vals])
         vmin = lo if vmin is None else vmin
         vmax = hi if vmax is None else vmax
-    (x0, z0), (x1, z1) = _bounds(state)
-    xlim, zlim = _limits(((x0, z0), (x1, z1)), state.run)
-    aspect = (zlim[1] - zlim[0]) / (xlim[1] - xlim[0])
-    fig, ax = plt.subplots(figsize=(width_in, max(2.5, width_in * 0.8 * aspect + 0.8)))
+    fig, ax = plt.subplots(figsize=figure_size(xlim, zlim, width_in))
     sc = _draw(ax, fig, state, field, vmin, vmax, cmap, xlim, zlim, f"{state.run.name}: ", surface)
     fig.colorbar(sc, ax=ax, label=_label(field, state.dim), shrink=0.9)
     fig.tight_layout()
@@ -157,14 +217,16 @@ def _robust_range(samples: Sequence[np.ndarray]) -> tuple[float, float]:
 def animate(run: Run, out: str | os.PathLike, field: str = "Pressure",
             frames: Iterable[int] | None = None, fps: float = 8.0, vmin: float | None = None,
             vmax: float | None = None,
-            cmap: str = "viridis", dpi: int = 90, width_in: float = 8.0, surface: bool = False,
-            progress: Callable[[int, int], None] | None = None) -> Path:
+            cmap: str = "viridis", dpi: int = ANIMATION_DPI, width_in: float = ANIMATION_WIDTH,
+            surface: bool = False, progress: Callable[[int, int], None] | None = None) -> Path:
     """Animation of the selected frames: ``.gif`` (pillow) or ``.mp4`` (needs ffmpeg)."""
     from matplotlib.animation import FFMpegWriter, PillowWriter
 
     plt = _pyplot()
     out = Path(out)
     frames = list(run.select() if frames is None else frames)
+    if not (fps > 0 and math.isfinite(fps)):
+        raise ValueError(f"fps {fps}: expected a positive number of frames per second")
     if out.suffix.lower() == ".mp4":
         if shutil.which("ffmpeg") is None:
             raise ValueError("an MP4 needs ffmpeg, which is not installed: write a .gif instead")
@@ -185,8 +247,9 @@ def animate(run: Run, out: str | os.PathLike, field: str = "Pressure",
     vmin = r_lo if vmin is None else vmin
     vmax = r_hi if vmax is None else vmax
     xlim, zlim = _limits((lo, hi), run)
-    aspect = (zlim[1] - zlim[0]) / (xlim[1] - xlim[0])
-    fig, ax = plt.subplots(figsize=(width_in, max(2.5, width_in * 0.8 * aspect + 0.8)))
+    check_image(xlim, zlim, width_in, dpi, len(frames), out.suffix.lower()[1:],
+                what=f"the animation '{out.name}'", advice="fewer frames")
+    fig, ax = plt.subplots(figsize=figure_size(xlim, zlim, width_in))
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name("." + out.stem + ".part" + out.suffix)  # the finished file appears at once
     cbar = None

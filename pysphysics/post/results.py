@@ -27,7 +27,11 @@ import numpy as np
 
 from pysphysics.io.vtk_output import ResultsError, read_pvd
 
-__all__ = ["ResultsError", "Frame", "read_frame", "iter_series", "read_series", "series_index", "points_2d", "vector_2d"]
+__all__ = ["ResultsError", "Frame", "read_frame", "iter_series", "read_series", "series_index", "points_2d",
+           "vector_2d", "require_arrays", "FRAME_COMPONENTS"]
+
+#: Components of the point arrays of a particle frame (ParticleSeriesWriter), for require_arrays.
+FRAME_COMPONENTS = {"Velocity": 3, "Pressure": 1, "Density": 1, "Mass": 1, "Type": 1, "Id": 1}
 
 
 @dataclass
@@ -58,8 +62,10 @@ def _check_vtu_file(path: Path) -> int:
     try:
         root = ET.parse(path).getroot()
     except ET.ParseError as exc:
-        raise ResultsError(f"VTU file '{path}' is truncated or corrupt: it is not complete XML "
-                           f"({exc}).") from None
+        root = _raw_appended_header(path)
+        if root is None:
+            raise ResultsError(f"VTU file '{path}' is truncated or corrupt: it is not complete XML "
+                               f"({exc}).") from None
     except OSError as exc:
         raise ResultsError(f"VTU file '{path}' cannot be read: {exc.strerror or exc}.") from None
     if root.tag != "VTKFile" or root.get("type") != "UnstructuredGrid":
@@ -75,6 +81,51 @@ def _check_vtu_file(path: Path) -> int:
     if n < 0:
         raise ResultsError(f"VTU file '{path}' is corrupt: it has a negative NumberOfPoints.")
     return n
+
+
+_RAW = b'<AppendedData encoding="raw"'
+
+
+def _raw_appended_header(path: Path):
+    """The XML header of a complete VTK file whose data follow as raw binary (``<AppendedData
+    encoding="raw">``, ParaView's default when it saves a file), which is not XML and so fails to
+    parse although the file is valid; None for any other file. pysphysics writes inline base64,
+    XML throughout. Complete: the file ends with ``</AppendedData></VTKFile>`` (a file cut in its
+    data does not; VTK's reader then reports what is missing)."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(1 << 20)  # the header precedes the data; 1 MiB holds any header
+            f.seek(max(0, path.stat().st_size - 64))
+            tail = b"".join(f.read().split())
+    except OSError:
+        return None
+    at = head.find(_RAW)
+    if at < 0 or not tail.endswith(b"</AppendedData></VTKFile>"):
+        return None
+    try:
+        return ET.fromstring(head[:at] + b"</VTKFile>")
+    except ET.ParseError:
+        return None
+
+
+def require_arrays(frame: Frame, names) -> None:
+    """Raise :class:`ResultsError` naming the frame's file unless it has every point array in
+    ``names`` in the layout of a pysphysics particle frame (:data:`FRAME_COMPONENTS`). A valid VTK
+    file written by another program passes the reader but lacks them: it is not a particle frame."""
+    missing = [n for n in names if n not in frame.arrays]
+    if missing:
+        have = ", ".join(sorted(frame.arrays)) or "none"
+        raise ResultsError(f"VTU file '{frame.path}' is not a pysphysics particle frame: it has no "
+                           f"{', '.join(repr(n) for n in missing)} point array"
+                           f"{'s' * (len(missing) > 1)} (its point arrays: {have}).")
+    for n in names:
+        a = np.asarray(frame.arrays[n])
+        comps = 1 if a.ndim == 1 else int(np.prod(a.shape[1:]))
+        want = FRAME_COMPONENTS.get(n, comps)
+        if comps != want:
+            raise ResultsError(f"VTU file '{frame.path}' is not a pysphysics particle frame: its "
+                               f"point array {n!r} has {comps} components, a particle frame's has "
+                               f"{want}.")
 
 
 def _first_line(text: str) -> str:

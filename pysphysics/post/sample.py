@@ -41,11 +41,12 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
+from pysphysics.post import limits
 from pysphysics.post.rundata import FrameState, Run, unit_of
 from pysphysics.post.vtk_writers import PVDSeries, write_vti, write_vtp, write_vts
 
 __all__ = ["Probe", "points_probe", "line_probe", "grid_probe", "plane_probe", "sample_frame",
-           "sample_run", "component_names"]
+           "sample_run", "component_names", "probe_size", "probes_size", "grid_shape"]
 
 AXES = {2: "xz", 3: "xyz"}
 
@@ -97,6 +98,7 @@ def line_probe(p0, p1, n: int, dim: int, name: str = "line") -> Probe:
     a, b = _vec(p0, dim, "the first end point"), _vec(p1, dim, "the second end point")
     if n < 2:
         raise ValueError(f"a line needs at least 2 points, got n = {n}")
+    limits.check_points(n, f"the line '{name}'", "Use fewer points (n)")
     if not np.linalg.norm(b - a) > 0:
         raise ValueError("the two end points of the line coincide")
     u = np.linspace(0.0, 1.0, n)
@@ -126,14 +128,26 @@ def grid_probe(lo, hi, dim: int, spacing: float | None = None, shape: Sequence[i
         raise ValueError(f"the box's upper corner {hi.tolist()} must exceed its lower corner "
                          f"{lo.tolist()} in every coordinate")
     if shape is None:
-        if spacing is None or not spacing > 0:
-            raise ValueError("give a positive grid spacing or the number of points per axis")
-        shape = [max(int(math.ceil((hi[d] - lo[d]) / spacing - 1e-9)) + 1, 2) for d in range(dim)]
-    shape = tuple(int(n) for n in shape)
+        shape = grid_shape(lo, hi, spacing)
     if len(shape) != dim or min(shape) < 2:
         raise ValueError(f"need {dim} point counts >= 2, got {list(shape)}")
+    limits.check_points(limits.product(shape), f"the grid '{name}' of {_shape_text(shape)} points",
+                        "Use a larger spacing, a smaller box or fewer points per axis")
+    shape = tuple(int(n) for n in shape)
     steps = [np.eye(dim)[d] * (hi[d] - lo[d]) / (shape[d] - 1) for d in range(dim)]
     return Probe(name, "grid", _lattice(lo, steps, shape), origin=lo, steps=steps, shape=shape)
+
+
+def grid_shape(lo, hi, spacing: float | None) -> list:
+    """Points per axis of :func:`grid_probe` for ``spacing`` (m): ``ceil((hi - lo)/spacing) + 1``,
+    at least 2; exact integers, ``math.inf`` where that overflows (nothing is allocated)."""
+    if spacing is None or not (spacing > 0 and math.isfinite(spacing)):
+        raise ValueError("give a positive grid spacing or the number of points per axis")
+    return limits.axis_counts(np.asarray(hi, float) - np.asarray(lo, float), spacing)
+
+
+def _shape_text(shape) -> str:
+    return " x ".join(limits.count_text(n) for n in shape)
 
 
 def plane_probe(origin, edge1, edge2, shape: Sequence[int], dim: int = 3, name: str = "plane") -> Probe:
@@ -146,9 +160,11 @@ def plane_probe(origin, edge1, edge2, shape: Sequence[int], dim: int = 3, name: 
         raise ValueError("a plane is for 3D runs; in 2D sample the x-z region with a grid (--box)")
     o = _vec(origin, 3, "the plane's origin")
     e1, e2 = _vec(edge1, 3, "the first edge vector"), _vec(edge2, 3, "the second edge vector")
-    n1, n2 = (int(n) for n in shape)
-    if min(n1, n2) < 2:
+    if len(shape) != 2 or min(shape) < 2:
         raise ValueError("a plane needs at least 2 points along each edge")
+    limits.check_points(limits.product(shape), f"the plane '{name}' of {_shape_text(shape)} points",
+                        "Use a larger spacing or fewer points per edge")
+    n1, n2 = (int(n) for n in shape)
     if not np.linalg.norm(np.cross(e1, e2)) > 1e-12 * np.linalg.norm(e1) * np.linalg.norm(e2) or \
             not np.linalg.norm(e1) > 0:
         raise ValueError("the plane's edge vectors are zero or parallel")
@@ -161,6 +177,30 @@ def plane_probe(origin, edge1, edge2, shape: Sequence[int], dim: int = 3, name: 
     kind = "grid" if aligned else "plane"
     pts = _lattice(o, steps, (n1, n2))
     return Probe(name, kind, pts, origin=o, steps=steps, shape=(n1, n2))
+
+
+def probe_size(kind: str, m, dim: int, fields: Sequence[str]) -> limits.Size:
+    """What sampling ``fields`` on a probe of ``kind`` with ``m`` points costs per frame, before
+    anything is built (see :mod:`pysphysics.post.limits`): the values written per point -- the
+    fields and ``fluid_fraction``, plus the points' coordinates where the file stores them (not
+    ImageData), the arc length and connectivity of a line, the vertex cells of points -- and the
+    CSV's (a line: time, s and the coordinates on every row); the working memory of the points,
+    the interpolated values and their encoded copies, plus the text of one frame's CSV."""
+    vtk = limits.field_values(fields, dim)
+    csv = limits.field_values(fields, dim, csv=True)
+    file_values, csv_values = {"grid": (vtk, 0), "plane": (vtk + 3, 0),
+                               "line": (vtk + 5, 2 + dim + csv), "points": (vtk + 5, csv)}[kind]
+    csv_bytes = m * limits.CSV_BYTES_PER_VALUE * csv_values if csv_values else 0  # inf * 0
+    return limits.Size(points=m, file_bytes=m * limits.FILE_BYTES_PER_VALUE * file_values + csv_bytes,
+                       work_bytes=m * limits.WORK_BYTES_PER_VALUE * (dim + vtk) + 2 * csv_bytes)
+
+
+def probes_size(sizes: Sequence[limits.Size]) -> limits.Size:
+    """Several probes sampled at every frame: the points of the largest, the sums of their output
+    and working memory (every probe's points are held for the whole run)."""
+    return limits.Size(points=max(s.points for s in sizes),
+                       file_bytes=sum(s.file_bytes for s in sizes),
+                       work_bytes=sum(s.work_bytes for s in sizes))
 
 
 def component_names(name: str, value: np.ndarray, dim: int) -> list[str]:
@@ -309,6 +349,10 @@ def sample_run(run: Run, probes: Sequence[Probe], fields: Sequence[str], out_dir
     for p in probes:
         if p.dim != run.dim:
             raise ValueError(f"probe '{p.name}' has {p.dim} coordinates; this is a {run.dim}D run")
+    if probes:  # the output of all frames, before the first is read (the commands checked it too)
+        limits.check(f"sampling {', '.join(repr(p.name) for p in probes)}",
+                     probes_size([probe_size(p.kind, p.m, run.dim, fields) for p in probes]),
+                     len(frames), "Use fewer points or fewer frames")
     writers = []
     try:
         for done, k in enumerate(frames, 1):

@@ -35,11 +35,13 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
+from pysphysics.post import limits
 from pysphysics.post.rundata import FrameState, Run
 from pysphysics.post.results import ResultsError
 from pysphysics.post.vtk_writers import PVDSeries, write_vtp
 
-__all__ = ["Surface", "free_surface", "surface_run", "surface_gauges", "WALL_CUT", "DEFAULT_SPACING"]
+__all__ = ["Surface", "free_surface", "surface_run", "surface_gauges", "WALL_CUT", "DEFAULT_SPACING",
+           "grid_counts", "surface_size", "surface_estimate"]
 
 #: A surface point with a boundary-particle fraction phi_b above this lies on a wall, not on the
 #: free surface. phi_b = 0.5 on a wall face and falls to 0 one support (2h = 3.4 dx) into the
@@ -68,15 +70,54 @@ class Surface:
         return self.points.shape[0]
 
 
-def _grid_axes(state: FrameState, spacing: float) -> list[np.ndarray]:
-    """Grid axes covering the fluid particles' box padded by one support (phi = 0 beyond)."""
+def _grid_box(state: FrameState, spacing: float, mask=None) -> tuple[np.ndarray, np.ndarray]:
+    """The box of the particles ``mask`` (default: the fluid) padded by one support (phi = 0
+    beyond) and one spacing."""
     from pysphysics.kernels import support_radius
 
-    pos = state.pos[:, state.fluid]
+    pos = state.pos[:, state.fluid if mask is None else mask]
     pad = support_radius(state.run.kernel) * state.run.h + spacing
-    lo, hi = pos.min(axis=1) - pad, pos.max(axis=1) + pad
-    return [lo[d] + spacing * np.arange(int(math.ceil((hi[d] - lo[d]) / spacing)) + 1)
-            for d in range(state.dim)]
+    return pos.min(axis=1) - pad, pos.max(axis=1) + pad
+
+
+def grid_counts(lo, hi, spacing: float) -> list:
+    """Points per axis of the contouring grid from ``lo`` to ``hi`` (at least, by whole spacings):
+    ``ceil((hi - lo) / spacing) + 1``, exact integers, ``math.inf`` where that overflows."""
+    out = []
+    for a, b in zip(lo, hi):
+        q = (float(b) - float(a)) / spacing
+        out.append(int(math.ceil(q)) + 1 if math.isfinite(q) else math.inf)
+    return out
+
+
+def surface_size(counts, dim: int, gauges: int = 0) -> limits.Size:
+    """What one frame of ``surface`` costs (see :mod:`pysphysics.post.limits`): the contouring
+    grid's points (their coordinates, phi and the contouring's copy: measured 64 bytes per point
+    in 2D, 74-83 in 3D, assumed 96 and 120), and the surface written: a line crossing the grid
+    (2D, at most ~2 (n_x + n_z) points) or a mesh (3D, ~2 points per cell of each face of the
+    grid's box), each point with 3 coordinates and 2 connectivity entries; plus a row of the
+    gauges' CSV."""
+    if not counts:  # gauges only
+        m = surf = 0
+    else:
+        m = limits.product(counts)
+        nx, nz = counts[0], counts[-1]
+        surf = 2 * (nx + nz) if dim == 2 else 2 * (nx * counts[1] + nx * nz + counts[1] * nz)
+    gauge_row = (1 + gauges) * limits.CSV_BYTES_PER_VALUE if gauges else 0
+    return limits.Size(points=m, work_bytes=m * limits.WORK_BYTES_PER_VALUE * (dim + 2),
+                       file_bytes=surf * limits.FILE_BYTES_PER_VALUE * 5 + gauge_row)
+
+
+def _grid_axes(state: FrameState, spacing: float) -> list[np.ndarray]:
+    """Grid axes covering the fluid particles' box padded by one support (phi = 0 beyond)."""
+    lo, hi = _grid_box(state, spacing)
+    counts = grid_counts(lo, hi, spacing)
+    # the guard of every caller (surface_run, render --surface): sized before it is allocated
+    limits.check(f"the contouring grid of the free surface at t = {state.time:g} s "
+                 f"({' x '.join(limits.count_text(n) for n in counts)} points at spacing "
+                 f"{spacing:g} m)", surface_size(counts, state.dim), None,
+                 "Use a larger spacing (--spacing; the default dx/2 resolves the surface)")
+    return [lo[d] + spacing * np.arange(counts[d]) for d in range(state.dim)]
 
 
 def _cut_polylines(lines: Sequence[np.ndarray], keep: np.ndarray) -> list[np.ndarray]:
@@ -103,12 +144,12 @@ def free_surface(state: FrameState, spacing: float | None = None, level: float =
     """
     run = state.run
     spacing = DEFAULT_SPACING * run.dx if spacing is None else float(spacing)
-    if not spacing > 0:
-        raise ValueError("the grid spacing must be positive")
+    if not (spacing > 0 and math.isfinite(spacing)):
+        raise ValueError(f"the grid spacing must be a positive length, got {spacing}")
     if state.n_fluid == 0:
         return Surface(state.time, np.empty((0, state.dim)))
+    axes = _grid_axes(state, spacing)  # sized (and refused if too big) before any work
     interp = state.interpolator() if interp is None else interp
-    axes = _grid_axes(state, spacing)
     mesh = np.meshgrid(*axes, indexing="ij")
     pts = np.vstack([m.ravel(order="F") for m in mesh])  # first axis fastest
     phi = interp.fluid_fraction(pts).reshape([a.size for a in axes], order="F")
@@ -172,6 +213,16 @@ def write_surface(path: str | os.PathLike, surf: Surface) -> Path:
     lines = surf.lines if surf.triangles is None else ()
     polys = list(surf.triangles) if surf.triangles is not None else ()
     return write_vtp(path, surf.points, {}, lines=lines, polys=polys, time=surf.time)
+
+
+def surface_estimate(state: FrameState, spacing: float | None = None) -> list:
+    """Points per axis of the contouring grid over all the particles of ``state``, fluid and walls:
+    the fluid's grid of a later frame, which moves inside the tank, is about this size or smaller
+    (each frame's own grid is checked again before it is built)."""
+    spacing = DEFAULT_SPACING * state.run.dx if spacing is None else float(spacing)
+    if state.pos.shape[1] == 0:
+        return [1] * state.dim
+    return grid_counts(*_grid_box(state, spacing, np.ones(state.pos.shape[1], bool)), spacing)
 
 
 def surface_run(run: Run, out_dir: str | os.PathLike, frames: Iterable[int] | None = None,

@@ -38,7 +38,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from checklib import (Checker, InputError, expand_run_dirs, load_run, parser, pct,  # noqa: E402
-                      require_generator, run_main)
+                      read_frame, require_generator, run_main)
 
 import numpy as np  # noqa: E402
 
@@ -58,7 +58,7 @@ def settings(case) -> dict:
 
 
 def measure(run):
-    from pysphysics.post.results import read_frame, series_index
+    from pysphysics.post.results import series_index
     from pysphysics.study import hydrostatic_fit
 
     case, summary = load_run(run)
@@ -66,7 +66,7 @@ def measure(run):
     if not summary["outcome"].startswith("done"):
         raise InputError(f"{run}: the run did not finish ({summary['outcome']})")
     t, path = series_index(run)[-1]
-    frame = read_frame(path, time=t)
+    frame = read_frame(path, t, need=("Type", "Pressure", "Velocity"))
     try:
         fit = hydrostatic_fit(frame, case)
     except ValueError as e:

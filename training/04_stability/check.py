@@ -33,7 +33,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from checklib import Checker, expand_run_dirs, load_run, parser, run_main  # noqa: E402
+from checklib import Checker, expand_run_dirs, load_run, parser, read_frame, run_main  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -52,11 +52,14 @@ def inspect(run):
         lines = [ln for ln in log.splitlines() if ln.startswith("guard failed:")]
         r["message"] = lines[-1][len("guard failed: "):] if lines else None
         r["files"] = {}
-        from pysphysics.post.results import ResultsError, read_frame
+        from pysphysics.post.results import ResultsError
 
+        # an unreadable failure file is a finding of this check (the guard's diagnosis is not
+        # there to look at): it becomes a FAIL line naming the file, not a refusal
+        need = {"failure_last_good.vtu": (), "failure_offending.vtu": ("Density",)}
         for name in ("failure_last_good.vtu", "failure_offending.vtu"):
             try:
-                r["files"][name] = read_frame(run / name)
+                r["files"][name] = read_frame(run / name, need=need[name])
             except ResultsError as e:
                 r["files"][name] = e
     return r
@@ -107,7 +110,7 @@ def main(argv=None) -> int:
         chk.check("one stability limit", False, "no run finished", "a finished run to compare with",
                   "run the default CFL = 0.2 too")
     # A run that finishes is not yet a run that is right: the pressure near the limit.
-    from pysphysics.post.results import ResultsError, read_frame, series_index
+    from pysphysics.post.results import ResultsError, series_index
 
     for r in done:
         try:
@@ -116,8 +119,11 @@ def main(argv=None) -> int:
             continue
         t_show = min(0.3, frames[-1][0])
         t, path = min(frames, key=lambda f: abs(f[0] - t_show))
-        f = read_frame(path, time=t)
+        f = read_frame(path, t, need=("Pressure", "Type"))  # unusable: exit 2, naming the file
         p = np.asarray(f["Pressure"])[np.asarray(f["Type"]) == 0]
+        if not p.size:
+            chk.info(f"CFL {r['cfl']:g}: no water particles in {path} (t = {t:.2f} s)")
+            continue
         chk.info(f"CFL {r['cfl']:g}: water pressure at t = {t:.2f} s from {p.min() / 1e3:.1f} to "
                  f"{p.max() / 1e3:.1f} kPa")
     small = [r for r in runs if r["cfl"] <= 0.3]

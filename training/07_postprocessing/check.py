@@ -48,6 +48,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from checklib import (Checker, InputError, one_run, parser, pct, run_main)  # noqa: E402
+from checklib import particle_frames as read_frames  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -89,21 +90,25 @@ def column(series, prefix: str, path: Path, where=lambda name: True):
 def particle_frames(run: Path, wall_x: float, a: float):
     """Per frame: time, surge front (largest x of the fluid), and in the strip 0.7a..0.3a in front
     of the right wall the water depth and the momentum flux sum m u^2 / width."""
-    from pysphysics.post.results import ResultsError, iter_series, points_2d, vector_2d
+    from pysphysics.post.results import points_2d, vector_2d
 
     lo, hi = wall_x - 0.7 * a, wall_x - 0.3 * a
     out = []
-    try:
-        for fr in iter_series(run):
+    # an unreadable frame, or one without these arrays, is a ResultsError naming it: exit 2
+    for fr in read_frames(run, need=("Type", "Mass", "Density", "Velocity")):
+        try:
             p, v = points_2d(fr), vector_2d(fr)
-            fl = fr.arrays["Type"] == 0
-            x, u = p[fl, 0], v[fl, 0]
-            m, rho = fr.arrays["Mass"][fl], fr.arrays["Density"][fl]
-            s = (x >= lo) & (x < hi)
-            out.append((fr.time, float(x.max()), float((m[s] / rho[s]).sum() / (hi - lo)),
-                        float((m[s] * u[s] ** 2).sum() / (hi - lo))))
-    except (ResultsError, KeyError, ValueError) as e:
-        raise InputError(f"{run}: the particle frames cannot be read: {e}") from None
+        except ValueError as e:  # y != 0: not the 2D run's x-z plane
+            raise InputError(f"{fr.path}: {e}") from None
+        fl = fr.arrays["Type"] == 0
+        if not fl.any():
+            raise InputError(f"{fr.path} has no fluid particles (Type 0): the surge front and the "
+                             "stream in front of the wall cannot be measured")
+        x, u = p[fl, 0], v[fl, 0]
+        m, rho = fr.arrays["Mass"][fl], fr.arrays["Density"][fl]
+        s = (x >= lo) & (x < hi)
+        out.append((fr.time, float(x.max()), float((m[s] / rho[s]).sum() / (hi - lo)),
+                    float((m[s] * u[s] ** 2).sum() / (hi - lo))))
     return np.array(out)
 
 
