@@ -107,9 +107,14 @@ def main(argv=None) -> int:
     if args.command == "check":
         from .runner import build, describe
 
+        try:
+            derived = describe(build(case))
+        except CaseError as e:  # refused once the scene is built (run length, gauges, dt)
+            print(f"error: {e}", file=sys.stderr)
+            return EXIT_BAD_INPUT
         print(case.to_toml())
         print("# derived values")
-        print(describe(build(case)))
+        print(derived)
         return EXIT_OK
     return _run(case, args)
 

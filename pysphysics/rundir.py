@@ -41,16 +41,29 @@ def run_directory(case, out: str | os.PathLike | None = None) -> Path:
     return Path("runs") / case.case.name
 
 
-def prepare_run_directory(run_dir: Path, overwrite: bool):
-    """Refuse to write over an earlier run unless ``overwrite``; then clear everything the earlier
-    run and its post-processing wrote (:data:`RUN_FILES`, :data:`RUN_FOLDERS`, temporary files)."""
-    import shutil
-
+def check_run_directory(run_dir: Path, overwrite: bool):
+    """Refuse a run directory that holds a run (unless ``overwrite``) or cannot be made; changes
+    nothing on disk, so a case refused after this leaves the directory as it was."""
     held = [m for m in RUN_MARKERS if (run_dir / m).exists()]
     if held and not overwrite:
         raise RunDirectoryError(
             f"run directory {run_dir} already holds a run ({', '.join(held)}): pass --overwrite to "
             f"replace it, --restart {run_dir} to continue it, or --out DIR for a new one")
+    existing = run_dir
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir() or not os.access(existing, os.W_OK | os.X_OK):
+        raise RunDirectoryError(f"cannot write to run directory {run_dir}: {existing} is not a "
+                                "writable directory")
+
+
+def prepare_run_directory(run_dir: Path, overwrite: bool):
+    """Make the run directory (see :func:`check_run_directory`) and, with ``overwrite``, clear
+    everything the earlier run and its post-processing wrote (:data:`RUN_FILES`,
+    :data:`RUN_FOLDERS`, temporary files)."""
+    import shutil
+
+    check_run_directory(run_dir, overwrite)
     try:
         run_dir.mkdir(parents=True, exist_ok=True)
         probe = run_dir / ".write_test"

@@ -37,7 +37,8 @@ from .io.checkpoint import CheckpointError, check_same_case, read_checkpoint
 from .io.files import atomic_write_text
 from .observers import (Checkpointer, ParticleOutput, RunLog, StepClock, gauge_recorder,
                         write_failure_files)
-from .rundir import environment_info, prepare_run_directory, run_directory, write_json
+from .rundir import (check_run_directory, environment_info, prepare_run_directory,
+                     run_directory, write_json)
 from .solver import Simulation, TimeStepControl
 
 
@@ -81,9 +82,13 @@ def _generator_arguments(case, dim, dx, layers, paddle_retreat=0.0):
     return name, dict(dim=dim, dx=dx, layers=layers, **args)
 
 
-def build(case, offset=None) -> Setup:
+def build(case, offset=None, end_time: float | None = None) -> Setup:
     """Generate the particles and compose the scheme the case asks for (the whole scene translated
-    by ``offset`` metres when given)."""
+    by ``offset`` metres when given); ``end_time`` is the run's end when it is not
+    ``case.end_time`` (``--end-time``): the run length is estimated and checked to it.
+    Raises :class:`~pysphysics.io.casefile.CaseError` for a case refused once it is built
+    (:mod:`pysphysics.plausibility`)."""
+    end = case.case.end_time if end_time is None else end_time
     dim = case.case.dimensions
     dx = case.resolution.dx
     h = case.resolution.h_factor * dx
@@ -170,7 +175,9 @@ def build(case, offset=None) -> Setup:
         "water_height_for_c0": scene.water_height,
         "particle_mass": float(fl.rho0 * dx**dim),
         "first_dt": dt0,
-        "steps_to_end_estimate": int(math.ceil(case.case.end_time / dt0)),
+        "end_time": end,
+        "steps_to_end_estimate": (int(math.ceil(end / dt0)) if math.isfinite(end / dt0)
+                                  else math.inf),
         "rate_evaluations_per_step": integrator.evaluations_per_step,
         "memory_MiB": run_bytes(sim) / 2**20,
         "cells": [int(c) for c in cells.ncell],
@@ -178,7 +185,13 @@ def build(case, offset=None) -> Setup:
     }
     if wave:
         derived["wavemaker"] = wave
-    return Setup(case, scene, particles, scheme, sim, derived)
+    setup = Setup(case, scene, particles, scheme, sim, derived)
+    # What needs the scene and the first step: run length, gauges inside the tank, a first step
+    # above dt_min, a viscosity the step can carry. Raises CaseError (exit 2), before any step.
+    from .plausibility import check_setup
+
+    check_setup(case, setup, None if end == case.case.end_time else end)
+    return setup
 
 
 def build_guards(case, scene, lower, upper, dx, paddle=None) -> Guards:
@@ -198,7 +211,11 @@ def build_guards(case, scene, lower, upper, dx, paddle=None) -> Guards:
 
 def describe(setup: Setup) -> str:
     """Human-readable derived values, as ``pysphysics check`` prints them."""
+    from .io.schema import THROUGHPUT
+    from .plausibility import duration_text, run_estimate
+
     d = setup.derived
+    run = run_estimate(setup, d.get("end_time"))
     lines = [
         f"particles        {d['fluid_particles'] + d['boundary_particles']}  "
         f"(fluid {d['fluid_particles']}, boundary {d['boundary_particles']} in "
@@ -210,6 +227,9 @@ def describe(setup: Setup) -> str:
         f"first dt         {d['first_dt']:.4g} s  (at rest: CFL h / c0)",
         f"steps to end     ~{d['steps_to_end_estimate']}  (at the first dt; "
         f"{d['rate_evaluations_per_step']} rate evaluation(s) per step)",
+        f"run length       ~{run['particle_steps']:.3g} particle-steps, about "
+        f"{duration_text(run['seconds'])} at {THROUGHPUT:,.0f} particle-steps/s (limit "
+        f"guards.max_particle_steps = {setup.case.guards.max_particle_steps:.3g})",
         f"memory           {d['memory_MiB']:.1f} MiB",
         f"cell grid        {' x '.join(map(str, d['cells']))}",
         "pair loop        " + "; ".join(d["pair_loop_terms"]),
@@ -335,13 +355,15 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
                 f"after {meta['time']:.6g} s")
     else:
         run_dir = run_directory(case, out)
-        prepare_run_directory(run_dir, overwrite)
+        check_run_directory(run_dir, overwrite)
     if announce is not None:
         announce()
     t_wall0 = time.perf_counter()
-    setup = build(case)
+    setup = build(case, end_time=end)  # a refused case leaves the run directory as it was
     sim = setup.simulation
-    if restart is not None:
+    if restart is None:
+        prepare_run_directory(run_dir, overwrite)
+    else:
         check_same_case(case.to_dict(), meta["case"], run_dir)
         try:
             sim.restore(arrays, meta)

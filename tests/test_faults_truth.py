@@ -244,3 +244,22 @@ def test_a_bad_thread_count_is_refused_before_the_run_is_announced(repo, tmp_pat
     err = capsys.readouterr().err
     assert "--threads 999" in err and "running" not in err
     assert not tmp_path.exists() or not any(tmp_path.iterdir())
+
+
+def test_check_refuses_a_run_of_years_with_exit_2(repo, capsys):
+    rc = main(["check", str(repo / "cases" / "dambreak_2d.toml"), "--set", "case.end_time=1e7"])
+    err = capsys.readouterr().err
+    assert rc == EXIT_BAD_INPUT and "the run is too long" in err and "Traceback" not in err
+
+
+def test_the_run_length_is_checked_to_the_end_time_the_run_uses(repo, tmp_path, capsys):
+    """--end-time decides the run's length: a short --end-time on a case whose end_time is years
+    away runs; a --end-time of years on a short case is refused, and the refused run leaves the
+    earlier run in its directory as it was."""
+    years = ["--set", "case.end_time=1e7"]
+    assert main(run_args(repo, tmp_path, end="0.01", extra=years)) == 0
+    before = (tmp_path / "particles.pvd").read_bytes()
+    rc = main(run_args(repo, tmp_path, end="1e7", extra=["--overwrite"]))
+    err = capsys.readouterr().err
+    assert rc == EXIT_BAD_INPUT and "the run is too long" in err and "1e+07 s" in err
+    assert (tmp_path / "particles.pvd").read_bytes() == before

@@ -27,7 +27,8 @@ except ImportError:  # Python < 3.11
 from . import schema as _schema
 from .schema import SCHEMA, Key, RuleViolation, Section, TypeMismatch, describe_value, format_value
 
-__all__ = ["CaseError", "Case", "Node", "Override", "load_case", "parse_override"]
+__all__ = ["CaseError", "Case", "Node", "Override", "load_case", "parse_override", "value_ref",
+           "case_error"]
 
 
 class CaseError(ValueError):
@@ -470,7 +471,13 @@ def _key_problem(k: Key, value: Any) -> tuple[Any, str | None]:
         return None, f"{k.path} has the wrong type: expected {k.expected_type()}{desc}, {exc}"
     bad = k.violation(v)
     if bad is None:
-        return v, None
+        implausible = k.implausibility(v)
+        if implausible is None:
+            return v, None
+        return None, (f"{k.path} = {format_value(v)} is physically implausible: expected "
+                      f"{k.type_word()} {implausible}{desc}; pysphysics models water-like liquids "
+                      f"under Earth-like gravity (the plausible ranges are listed in "
+                      f"docs/case_reference.md)")
     if bad == "choice":
         opts = ", ".join(format_value(c) for c in k.choices)
         guess = _did_you_mean(v, list(k.choices)) if isinstance(v, str) else None
@@ -663,3 +670,47 @@ def _build(raw: Any, source: Path | None, overrides: list[Override]) -> Case:
 
     top = {sec.name: (node(sec) if active[sec.path] else None) for sec in SCHEMA.sections.values()}
     return Case(top, source, overrides, warnings, raw)
+
+
+# --------------------------------------------------------------------------
+# errors found after loading (checks that need the built scene)
+# --------------------------------------------------------------------------
+def _origin(case: Case, path: str) -> Any:
+    """Where the value of ``path`` in a loaded case came from: the last ``--set`` of it (an
+    :class:`Override`), the case file (``"file"``) or the default (``"default"``)."""
+    for ov in reversed(case.overrides):
+        if ov.key == path:
+            return ov
+    table: Any = case._raw
+    for part in path.split("."):
+        if not isinstance(table, dict) or part not in table:
+            return _DEFAULT
+        table = table[part]
+    return _FILE
+
+
+def value_ref(case: Case, path: str) -> str:
+    """``'resolution.dx = 0.02 m (the default)'``: a key of a loaded case, its value, its unit and
+    where it came from, as the loader's own messages write it."""
+    k = _schema.find_key(path)
+    unit = f" {k.unit}" if k is not None and k.unit != "-" else ""
+    origin = _origin(case, path)
+    note = ""
+    if origin == _DEFAULT:
+        note = " (the default)"
+    elif isinstance(origin, Override):
+        note = f" (from {origin.source})"
+    return f"{path} = {format_value(case.get(path))}{unit}{note}"
+
+
+def case_error(case: Case, message: str, *keys: str) -> CaseError:
+    """A :class:`CaseError` about a loaded case, labelled like the loader's: the ``--set``
+    overrides among ``keys`` (the keys the message is about) and the case file, e.g.
+    ``"--set time.cfl=1e-9 (applied to case file 'cases/dambreak_2d.toml'): <message>"``."""
+    ctx = _Ctx(Path(case.source) if case.source is not None else None)
+    ovs = [o for o in (_origin(case, k) for k in keys) if isinstance(o, Override)]
+    if ovs:
+        label = (", ".join(dict.fromkeys(o.source for o in ovs)) + f" (applied to {ctx.file_label})")
+    else:
+        label = ctx.file_label
+    return CaseError(f"{label}: {message}")

@@ -53,7 +53,8 @@ def read_checkpoint(run_dir):
 
 # Keys whose change does not invalidate a checkpoint: when to stop and what to write.
 RESTART_FREE_KEYS = {("case", "end_time"), ("output", "interval"), ("output", "directory"),
-                     ("output", "checkpoint_every"), ("case", "name")}
+                     ("output", "checkpoint_every"), ("case", "name"),
+                     ("guards", "max_particle_steps")}
 
 
 def _physics_of(case_dict):

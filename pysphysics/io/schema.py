@@ -57,6 +57,8 @@ __all__ = [
     "estimate_particles",
     "BYTES_PER_PARTICLE",
     "MAX_PARTICLES",
+    "MAX_PARTICLE_STEPS",
+    "THROUGHPUT",
     "reference_markdown",
 ]
 
@@ -186,6 +188,9 @@ class Key:
     pattern: str | None = None
     pattern_doc: str = ""
     only_3d: bool = False
+    #: (low, high) physically plausible range, inclusive, either end None: tighter than the hard
+    #: bounds above (which say what the arithmetic needs); the ranges are declared before SCHEMA
+    plausible: tuple[float | None, float | None] | None = None
     path: str = ""  # full dotted path, set when the schema is assembled
 
     # ---------------------------------------------------------------- type
@@ -312,11 +317,42 @@ class Key:
                 return self.allowed()
         return None
 
+    def plausible_range(self, with_unit: bool = True) -> str:
+        """The plausible range as text ('1 to 100000 kg/m^3', '<= 10'), '' when none is declared."""
+        if self.plausible is None:
+            return ""
+        lo, hi = self.plausible
+        if lo is not None and hi is not None:
+            text = f"{_num(lo)} to {_num(hi)}"
+        elif lo is not None:
+            text = f">= {_num(lo)}"
+        else:
+            text = f"<= {_num(hi)}"
+        return text + (f" {self.unit}" if with_unit and self.unit != "-" else "")
+
+    def implausibility(self, value: Any) -> str | None:
+        """None if ``value`` (already coerced, within the hard bounds) lies in the plausible range,
+        else that range as text (the expectation it breaks)."""
+        if self.plausible is None:
+            return None
+        lo, hi = self.plausible
+        for x in value if isinstance(value, tuple) else (value,):
+            if isinstance(x, (int, float)) and not isinstance(x, bool):
+                if (lo is not None and x < lo) or (hi is not None and x > hi):
+                    return self.plausible_range()
+        return None
+
 
 def key(name: str, type_: Any, default: Any, unit: str | None = None, doc: str = "",
         **constraints) -> Key:
     """Declare a key.  ``constraints``: choices, gt, ge, lt, le, pattern,
-    pattern_doc, only_3d.
+    pattern_doc, only_3d, plausible.
+
+    ``gt/ge/lt/le`` are the hard bounds, what the arithmetic needs (a density > 0);
+    ``plausible=(low, high)`` (either may be None) the physically plausible range inside them,
+    for the water-like free-surface flows the solver is made for (a density of 1 to 1e5 kg/m^3).
+    The loader refuses a value outside either, with its own message; both appear in the
+    reference documentation.
 
     A number key (float or array of floats) must state its unit, "-" when it is dimensionless: a
     missing unit is a declaration error, so no physical quantity reaches the reference unitless.
@@ -516,6 +552,15 @@ BYTES_PER_PARTICLE = 400
 #: particle Ids are written to disk as int32
 MAX_PARTICLES = 2**31 - 1
 
+#: default of guards.max_particle_steps, the longest run (particles x steps) accepted without being
+#: asked for: about 28 h at THROUGHPUT; the slowest documented run (the flap at kh = 0.5 of
+#: docs/waves.md, ~2 h of one core) is well inside it, a case that would run for years is not
+MAX_PARTICLE_STEPS = 1e11
+
+#: particle-steps per second assumed when a run's wall time is estimated before it starts: what
+#: the default symplectic scheme reaches on 2 cores (0.9-1.3e6, docs/performance.md)
+THROUGHPUT = 1e6
+
 
 def available_memory_bytes() -> int | None:
     """Memory this machine can give a new run, in bytes: ``MemAvailable`` of /proc/meminfo, else
@@ -708,7 +753,7 @@ def _rule_wavetank_size(v) -> None:
 
 
 def _rule_wavemaker(v) -> None:
-    """Regular waves need a period and exactly one of wave_height and stroke; motion = "file" needs a readable file of (time, value) rows. Warns when the wave breaks or leaves the validity of the theory used (steepness, H/h, Ursell number), or the tank is too short to measure it."""
+    """Regular waves need a period and exactly one of wave_height and stroke, a wave height H below twice the depth (a trough above the bed) and a paddle stroke shorter than the flume; motion = "file" needs a readable file of (time, value) rows, for a piston displacements below half the flume length. Warns when the wave breaks or leaves the validity of the theory used (steepness, H/h, Ursell number), or the tank is too short to measure it."""
     from ..waves import transfer_function, wave_warnings, wavenumber
 
     paddle, motion = v["wavemaker.paddle"], v["wavemaker.motion"]
@@ -721,9 +766,15 @@ def _rule_wavemaker(v) -> None:
         from ..boundaries.motion import MotionFileError, TabulatedSignal
 
         try:
-            TabulatedSignal.read(v.path(v["wavemaker.file"]))
+            signal = TabulatedSignal.read(v.path(v["wavemaker.file"]))
         except MotionFileError as e:
             v.fail(f"{v.ref('wavemaker.file')}: {e}", "wavemaker.file")
+        reach = max(abs(x) for x in signal.extent)
+        if paddle == "piston" and reach >= 0.5 * v["wavetank.length"]:
+            v.fail(f"{v.ref('wavemaker.file')} moves the piston {_num(reach)} m from its rest "
+                   f"position, half or more of {v.ref('wavetank.length')}: the paddle would sweep "
+                   f"the flume (and the bed behind it would be built as long); is the displacement "
+                   f"column in m?", "wavemaker.file", "wavetank.length")
         return
     height, stroke = v["wavemaker.wave_height"], v["wavemaker.stroke"]
     if (height > 0) == (stroke > 0):
@@ -734,8 +785,23 @@ def _rule_wavemaker(v) -> None:
     period, g = v["wavemaker.period"], v["fluid.gravity"]
     k = float(wavenumber(period, depth, g))
     kh = k * depth
+    ratio = float(transfer_function(kh, paddle, v["wavemaker.hinge_depth"] / depth))
+    given = "wavemaker.wave_height" if height > 0 else "wavemaker.stroke"
     if height <= 0:
-        height = stroke * float(transfer_function(kh, paddle, v["wavemaker.hinge_depth"] / depth))
+        height = stroke * ratio
+    else:
+        stroke = height / ratio
+    if height >= 2 * depth:
+        v.fail(f"{v.ref(given)} asks for a wave of height H = {_num(height)} m in water "
+               f"{_num(depth)} m deep ({v.ref('wavetank.depth')}): its trough, H/2 below the "
+               f"still-water level, would lie below the bed (H >= 2h), and real waves break long "
+               f"before, from H/h = 0.78 (McCowan); the paddle would only throw the water about",
+               given, "wavetank.depth", "wavemaker.period")
+    if stroke >= v["wavetank.length"]:
+        v.fail(f"{v.ref(given)} at {v.ref('wavemaker.period')} needs a paddle stroke of "
+               f"{_num(stroke)} m (H/S = {_num(ratio)} at kh = {_num(kh)}, Biesel), not shorter "
+               f"than the flume ({v.ref('wavetank.length')}): the paddle would sweep the flume; "
+               f"lower the height or the period", given, "wavemaker.period", "wavetank.length")
     for w in wave_warnings(height, period, depth, order=v["wavemaker.order"], g=g):
         v.warn(w)
     wavelength = 2 * math.pi / k
@@ -773,6 +839,32 @@ def _rule_output_interval(v) -> None:
 
 
 # --------------------------------------------------------------------------
+# plausible ranges (key(..., plausible=(low, high)))
+# --------------------------------------------------------------------------
+#: extents of tanks and of water: from 1 mm (below the capillary length of water, 2.7 mm, surface
+#: tension -- absent from the model -- rules the flow) to 10 km (beyond any tank or harbour an SPH
+#: run resolves; far beyond it squared distances overflow floating point)
+EXTENT = (1e-3, 1e4)
+#: positions and lengths that may be 0 (a column against the wall, no damping zone): at most 10 km
+LENGTH = (None, 1e4)
+#: liquids from liquefied gases (~400 kg/m^3) to mercury (13 546 kg/m^3), with a wide margin
+RHO0 = (1.0, 1e5)
+#: Tait exponent: 1 (a linear equation of state) to 10 (water: 7)
+GAMMA = (1.0, 10.0)
+#: from small moons (0.1 m/s^2; the Moon: 1.62) to a 100 g geotechnical centrifuge (Earth: 9.81)
+GRAVITY = (0.1, 1000.0)
+#: kinematic viscosity from liquid metals (1e-7 m^2/s) to very viscous oils, honey and glycerine
+#: mixtures (water: 1e-6; 1 m^2/s is a million times water)
+VISCOSITY = (1e-8, 1.0)
+#: artificial viscosity coefficients: usual 0.01-0.1 (alpha), 0 (beta); 1 and 2 are Monaghan's
+#: (1992) values for shocks; beyond 10 the "viscosity" is alpha h c0 / 8, over a million times water
+ARTIFICIAL = (None, 10.0)
+#: wave period: 0.1 s (a 1.6 cm deep-water wave, where surface tension starts to matter) to 1000 s
+#: (a tsunami-like long wave)
+PERIOD = (0.1, 1000.0)
+
+
+# --------------------------------------------------------------------------
 # THE schema
 # --------------------------------------------------------------------------
 SCHEMA = section(
@@ -795,15 +887,15 @@ SCHEMA = section(
         "dambreak",
         "Geometry of generator \"dambreak\": a water column against the left wall of a tank "
         "(Martin & Moyce 1952).",
-        key("tank_length", float, 4.0, "m", "inner length of the tank, along x", gt=0.0),
-        key("tank_height", float, 4.0, "m", "inner height of the tank walls, along z (vertical)", gt=0.0),
-        key("tank_width", float, 1.0, "m", "inner width of the tank, along y; 3D only", gt=0.0, only_3d=True),
-        key("column_width", float, 1.0, "m", "water column length along x, Martin & Moyce's a", gt=0.0),
-        key("column_height", float, 2.0, "m", "water column height, along z", gt=0.0),
+        key("tank_length", float, 4.0, "m", "inner length of the tank, along x", gt=0.0, plausible=EXTENT),
+        key("tank_height", float, 4.0, "m", "inner height of the tank walls, along z (vertical)", gt=0.0, plausible=EXTENT),
+        key("tank_width", float, 1.0, "m", "inner width of the tank, along y; 3D only", gt=0.0, only_3d=True, plausible=EXTENT),
+        key("column_width", float, 1.0, "m", "water column length along x, Martin & Moyce's a", gt=0.0, plausible=EXTENT),
+        key("column_height", float, 2.0, "m", "water column height, along z", gt=0.0, plausible=EXTENT),
         key("column_depth", float, 1.0, "m", "water column extent along y, at most tank_width; 3D only",
-            gt=0.0, only_3d=True),
+            gt=0.0, only_3d=True, plausible=EXTENT),
         key("column_x", float, 0.0, "m", "x of the water column's left side (0: against the left "
-            "wall)", ge=0.0),
+            "wall)", ge=0.0, plausible=LENGTH),
         key("obstacles", FloatVector(), (), "m", "solid boxes on the water's way, each as xmin, xmax, "
             "[ymin, ymax (3D),] zmin, zmax, one after the other in one list; [] = none"),
         when=("case.generator", "dambreak"),
@@ -812,10 +904,10 @@ SCHEMA = section(
     ),
     section(
         "still_water", "Geometry of generator \"still_water\": a tank with water at rest.",
-        key("tank_length", float, 1.0, "m", "inner length of the tank, along x", gt=0.0),
-        key("tank_height", float, 1.2, "m", "inner height of the tank walls, along z (vertical)", gt=0.0),
-        key("tank_width", float, 1.0, "m", "inner width of the tank, along y; 3D only", gt=0.0, only_3d=True),
-        key("water_depth", float, 0.6, "m", "depth of the water at rest", gt=0.0),
+        key("tank_length", float, 1.0, "m", "inner length of the tank, along x", gt=0.0, plausible=EXTENT),
+        key("tank_height", float, 1.2, "m", "inner height of the tank walls, along z (vertical)", gt=0.0, plausible=EXTENT),
+        key("tank_width", float, 1.0, "m", "inner width of the tank, along y; 3D only", gt=0.0, only_3d=True, plausible=EXTENT),
+        key("water_depth", float, 0.6, "m", "depth of the water at rest", gt=0.0, plausible=EXTENT),
         when=("case.generator", "still_water"),
         rules=[_rule_still_water_fits, _rule_still_water_resolution, _rule_still_water_size],
     ),
@@ -824,19 +916,19 @@ SCHEMA = section(
         "x = 0 (see [wavemaker]), a flat bed, optionally a submerged obstacle and a sloping beach, "
         "and a vertical wall at x = length.",
         key("length", float, 6.0, "m", "flume length from the paddle's rest position to the end wall",
-            gt=0.0),
-        key("depth", float, 0.3, "m", "still-water depth h over the flat bed", gt=0.0),
+            gt=0.0, plausible=EXTENT),
+        key("depth", float, 0.3, "m", "still-water depth h over the flat bed", gt=0.0, plausible=EXTENT),
         key("tank_height", float, 0.6, "m", "height of the paddle and the walls above the bed",
-            gt=0.0),
+            gt=0.0, plausible=EXTENT),
         key("beach_slope", float, 0.0, "-", doc="beach slope, rise over run (0.1 for 1:10); 0 = no "
             "beach, the flume ends at a vertical wall", ge=0.0, le=10.0),
-        key("beach_toe", float, 0.0, "m", "x where the beach starts to rise from the bed", ge=0.0),
+        key("beach_toe", float, 0.0, "m", "x where the beach starts to rise from the bed", ge=0.0, plausible=LENGTH),
         key("obstacle", FloatVector(), (), "m", "a submerged obstacle on the bed: [x_a, x_b, x_c, "
             "x_d], toe, start and end of the top, back toe (x_a = x_b and x_c = x_d: a rectangle); "
             "[] = none"),
-        key("obstacle_height", float, 0.0, "m", "height of the obstacle's top above the bed", ge=0.0),
+        key("obstacle_height", float, 0.0, "m", "height of the obstacle's top above the bed", ge=0.0, plausible=LENGTH),
         key("damping_length", float, 0.0, "m", "length of the damping zone that ends at the end "
-            "wall (velocities relaxed, see docs/waves.md); 0 = none", ge=0.0),
+            "wall (velocities relaxed, see docs/waves.md); 0 = none", ge=0.0, plausible=LENGTH),
         key("damping_rate", float, 0.0, "1/s", "peak relaxation rate at the end of the damping zone; "
             "0 = the wave's angular frequency 2 pi / T", ge=0.0),
         when=("case.generator", "wavetank"),
@@ -852,11 +944,11 @@ SCHEMA = section(
                                 "(linear wavemaker theory, Biesel & Suquet 1951)",
                      "file": "a file of (time, value) rows: piston displacement in m, or flap "
                              "angle in degrees (positive towards the water)"}),
-        key("period", float, 1.0, "s", "wave period T (motion = \"regular\")", gt=0.0),
+        key("period", float, 1.0, "s", "wave period T (motion = \"regular\")", gt=0.0, plausible=PERIOD),
         key("wave_height", float, 0.0, "m", "target wave height H; the stroke follows from the "
-            "Biesel transfer function (give this or stroke)", ge=0.0),
+            "Biesel transfer function (give this or stroke)", ge=0.0, plausible=LENGTH),
         key("stroke", float, 0.0, "m", "paddle stroke S, peak-to-peak displacement at the "
-            "still-water level (give this or wave_height)", ge=0.0),
+            "still-water level (give this or wave_height)", ge=0.0, plausible=LENGTH),
         key("order", int, 1, doc="wave generation order",
             choices={1: "linear (first-order) paddle signal",
                      2: "second-order piston or flap signal (full second-order wavemaker "
@@ -865,7 +957,7 @@ SCHEMA = section(
         key("ramp_periods", float, 2.0, "-", doc="length of the smooth start, in periods (the signal is "
             "multiplied by (1 - cos(pi t / T_ramp)) / 2)", ge=0.0),
         key("hinge_depth", float, 0.0, "m", "flap only: depth of the hinge below the bed (0 = at "
-            "the bed)", ge=0.0),
+            "the bed)", ge=0.0, plausible=LENGTH),
         key("file", str, "", doc="motion = \"file\": path of the motion file, relative to the case "
             "file"),
         when=("case.generator", "wavetank"),
@@ -878,13 +970,13 @@ SCHEMA = section(
     ),
     section(
         "fluid", "Weakly-compressible fluid (Tait equation of state) and gravity.",
-        key("rho0", float, 1000.0, "kg/m^3", "reference density", gt=0.0),
-        key("gamma", float, 7.0, "-", doc="Tait exponent", gt=0.0),
+        key("rho0", float, 1000.0, "kg/m^3", "reference density", gt=0.0, plausible=RHO0),
+        key("gamma", float, 7.0, "-", doc="Tait exponent", gt=0.0, plausible=GAMMA),
         key("c0_coefficient", float, 10.0, "-",
             doc="speed of sound c0 = c0_coefficient * sqrt(g * H), H = initial water height",
             ge=1.0, le=100.0),
         key("gravity", float, 9.81, "m/s^2", "magnitude of gravity, acting along -z, the last coordinate",
-            gt=0.0),
+            gt=0.0, plausible=GRAVITY),
     ),
     section(
         "physics", "SPH kernel, viscosity and density diffusion.",
@@ -904,7 +996,7 @@ SCHEMA = section(
             "laminar_sps", "Parameters of viscosity = \"laminar_sps\" (Dalrymple & Rogers 2006; "
             "the SPS filter width is the particle spacing dx).",
             key("kinematic_viscosity", float, 1e-6, "m^2/s", "kinematic viscosity nu0 "
-                "(water at 20 C: 1e-6)", gt=0.0),
+                "(water at 20 C: 1e-6)", gt=0.0, plausible=VISCOSITY),
             key("smagorinsky", float, 0.12, "-", doc="Smagorinsky constant Cs", gt=0.0, le=1.0),
             key("blin", float, 0.0066, "-", doc="constant C_I of the isotropic SPS stress", ge=0.0,
                 le=1.0),
@@ -913,13 +1005,13 @@ SCHEMA = section(
         section(
             "laminar", "Parameters of viscosity = \"laminar\" (Lo & Shao 2002).",
             key("kinematic_viscosity", float, 1e-6, "m^2/s", "kinematic viscosity nu0 "
-                "(water at 20 C: 1e-6)", gt=0.0),
+                "(water at 20 C: 1e-6)", gt=0.0, plausible=VISCOSITY),
             when=("physics.viscosity", "laminar"),
         ),
         section(
             "artificial", "Parameters of viscosity = \"artificial\" (Monaghan 1992).",
-            key("alpha", float, 0.05, "-", doc="linear artificial viscosity coefficient", ge=0.0),
-            key("beta", float, 0.0, "-", doc="quadratic artificial viscosity coefficient", ge=0.0),
+            key("alpha", float, 0.05, "-", doc="linear artificial viscosity coefficient", ge=0.0, plausible=ARTIFICIAL),
+            key("beta", float, 0.0, "-", doc="quadratic artificial viscosity coefficient", ge=0.0, plausible=ARTIFICIAL),
             when=("physics.viscosity", "artificial"),
         ),
         key("precision", str, "float64", doc="floating-point precision of the pair loop (the "
@@ -1020,7 +1112,8 @@ SCHEMA = section(
         rules=[_rule_gauges],
     ),
     section(
-        "guards", "Checks made every step; a failed check stops the run with a diagnosis.",
+        "guards", "Checks made before a run (its estimated length) and every step of it; a failed "
+        "check stops the run with a diagnosis of what was measured.",
         key("density_min", float, 0.7, "-", doc="lowest fluid density allowed, as a fraction of rho0",
             gt=0.0, lt=1.0),
         key("density_max", float, 1.3, "-", doc="highest fluid density allowed, as a fraction of rho0",
@@ -1030,6 +1123,11 @@ SCHEMA = section(
             choices={"stop": "stop the run (exit code 4) and write the offending particles",
                      "drop": "remove them and continue, counting them in the log (DualSPHysics "
                              "behaviour)"}),
+        key("max_particle_steps", float, MAX_PARTICLE_STEPS, "-", doc="longest run accepted, in "
+            "particle-steps: the particles times the steps to case.end_time at the first time step "
+            "(the estimate pysphysics check prints). The default, 1e11, is about 28 h at 1e6 "
+            "particle-steps/s (2 cores, docs/performance.md); raise it deliberately for a longer run",
+            gt=0.0),
     ),
 )
 
@@ -1096,6 +1194,10 @@ def assemble(root: Section) -> Section:
                 raise ValueError(f"schema: bad default for {k.path}: {exc}") from None
             if k.violation(k.default) is not None:
                 raise ValueError(f"schema: default of {k.path} breaks its constraints")
+            if k.implausibility(k.default) is not None:
+                raise ValueError(f"schema: default of {k.path} is outside its plausible range")
+            if k.plausible is not None and (len(k.plausible) != 2 or k.plausible == (None, None)):
+                raise ValueError(f"schema: plausible of {k.path} must be (low, high), one may be None")
         if sec.when is not None:
             sel = find_key(sec.when[0], root)
             if sel is None or sel.choices is None or sec.when[1] not in sel.choices:
@@ -1127,6 +1229,11 @@ Rules of the loader (`pysphysics.io.load_case`):
   when the option is switched on the command line with `--set` (e.g.
   `--set case.generator=still_water`), the file's tables for the old option are ignored
   and a warning is recorded in `Case.warnings`.
+* Numbers must lie within their *Allowed* bounds. Where a *plausible* range is given as
+  well, a value outside it is refused too: pysphysics models water-like liquids under
+  Earth-like gravity, and a value far outside these ranges (a density of 1e-300 kg/m^3, an
+  artificial viscosity of 1e300) would only make a run that fails with a misleading
+  diagnosis, or means nothing. The ranges are wide enough for real use; units as listed.
 * Keys marked *3D only* are accepted in a 2D case (so one file can switch with
   `--set case.dimensions=3`) but are then not used; their own limits still apply.
 * `--set KEY=VALUE` overrides one key (full dotted path). VALUE is read as a TOML value
@@ -1167,6 +1274,8 @@ def reference_markdown(root: Section = SCHEMA) -> str:
             out.append("|---|---|---|---|---|---|")
             for k in sec.keys.values():
                 allowed = k.allowed(with_unit=False)
+                if k.plausible is not None:
+                    allowed = f"{allowed}; plausible: {k.plausible_range(with_unit=False)}"
                 doc = k.doc[0].upper() + k.doc[1:] if k.doc else ""
                 if k.only_3d and "3D only" not in doc:
                     doc += "; 3D only"
@@ -1189,6 +1298,17 @@ def reference_markdown(root: Section = SCHEMA) -> str:
         for rule in sec.rules:
             first = (rule.__doc__ or rule.__name__).strip().splitlines()[0]
             out.append(f"* `[{sec.path}]`: {first}")
+    out.append("")
+    from .. import plausibility  # imported here: it imports the loader, which imports this module
+
+    out.append("## Checks of the built case")
+    out.append("")
+    out.append("Made by `pysphysics check` and `pysphysics run` once the particles are generated")
+    out.append("and the first time step is known (`pysphysics.plausibility`), before any step:")
+    out.append("")
+    for check in plausibility.CHECKS:
+        text = " ".join(check.__doc__.strip().split("\n\n")[0].split())
+        out.append(f"* {_md(text)}")
     out.append("")
     return "\n".join(out)
 
