@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from .io.casefile import case_error, value_ref
-from .io.schema import THROUGHPUT
+from .io.rules import THROUGHPUT
 
 __all__ = ["CHECKS", "check_setup", "check_run_length", "check_time_step", "check_viscous_stability",
            "check_gauges", "run_estimate", "duration_text", "VISCOUS_LIMIT"]
@@ -85,7 +85,7 @@ def _down(x: float) -> float:
 def run_estimate(setup, end_time: float | None = None) -> dict:
     """The estimated length of a run to ``end_time`` (default ``case.end_time``): steps at the
     first time step, particle-steps (particles times steps: the unit of ``summary.json``'s rate)
-    and the wall time at :data:`~pysphysics.io.schema.THROUGHPUT` particle-steps per second.
+    and the wall time at :data:`~pysphysics.io.rules.THROUGHPUT` particle-steps per second.
 
     The first step is the longest the run usually takes (the flow only adds speed), so the
     estimate is a lower bound of the real cost.

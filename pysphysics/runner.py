@@ -24,7 +24,6 @@ from .boundaries.motion import MovingBoundaries
 from .cases import GENERATORS
 from .eos import hydrostatic_density, speed_of_sound, tait_b
 from .integrators import INTEGRATORS
-from .io.schema import min_wall_layers
 from .kernels import support_radius
 from .memory import run_bytes
 from .neighbours import CellList
@@ -32,7 +31,7 @@ from .particles import ParticleSet
 from .scheme import Scheme
 from .guards import Bounds, Guards, GuardFailure
 from .boundaries.wavemakers import wavemaker
-from .derived import HEADROOM
+from .derived import HEADROOM, wall_layers
 from .io.checkpoint import CheckpointError, check_same_case, read_checkpoint
 from .io.files import atomic_write_text
 from .observers import (Checkpointer, ParticleOutput, RunLog, StepClock, gauge_recorder,
@@ -92,7 +91,7 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
     dim = case.case.dimensions
     dx = case.resolution.dx
     h = case.resolution.h_factor * dx
-    layers = case.boundaries.layers or min_wall_layers(case.resolution.h_factor, case.physics.kernel)
+    layers = wall_layers(case)
     motion, wave = (wavemaker(case) if case.case.generator == "wavetank" else (None, {}))
     gen_name, gen_args = _generator_arguments(case, dim, dx, layers,
                                               wave.get("paddle_retreat", 0.0))
@@ -211,7 +210,7 @@ def build_guards(case, scene, lower, upper, dx, paddle=None) -> Guards:
 
 def describe(setup: Setup) -> str:
     """Human-readable derived values, as ``pysphysics check`` prints them."""
-    from .io.schema import THROUGHPUT
+    from .io.rules import THROUGHPUT
     from .plausibility import duration_text, run_estimate
 
     d = setup.derived

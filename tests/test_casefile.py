@@ -7,7 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from pysphysics.io import schema
+from pysphysics.case_reference import reference_markdown
+from pysphysics.derived import min_wall_layers
+from pysphysics.io import keys, schema
 from pysphysics.io.casefile import Case, CaseError, Override, load_case, parse_override
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -308,8 +310,8 @@ def test_walls_thinner_than_kernel_support(tmp_path):
     assert str(path) in msg and "boundaries.layers = 2" in msg
     assert "thinner than the kernel support" in msg and "at least 4 layers" in msg  # 2 * 1.7 -> 4
     assert load_case(write(tmp_path, "[boundaries]\nlayers = 4\n")).boundaries.layers == 4
-    assert schema.min_wall_layers(1.7) == 4 and schema.min_wall_layers(2.0) == 4
-    assert schema.min_wall_layers(1.0) == 2
+    assert min_wall_layers(1.7) == 4 and min_wall_layers(2.0) == 4
+    assert min_wall_layers(1.0) == 2
 
 
 def test_output_interval_longer_than_run_warns():
@@ -393,7 +395,7 @@ def test_from_dict_validates():
 # schema and generated documentation
 # --------------------------------------------------------------------------
 def test_schema_is_consistent():
-    schema.assemble(schema.SCHEMA)  # raises on inconsistent declarations
+    keys.assemble(schema.SCHEMA)  # raises on inconsistent declarations
     paths = [k.path for k in schema.iter_keys()]
     assert len(paths) == len(set(paths))
     for k in schema.iter_keys():
@@ -403,33 +405,33 @@ def test_schema_is_consistent():
 def test_a_key_without_unit_or_description_is_refused():
     # a number must state its unit ("-" when dimensionless); every key needs a description
     with pytest.raises(ValueError, match="declare its unit"):
-        schema.key("length", float, 1.0, doc="a length")
+        keys.key("length", float, 1.0, doc="a length")
     with pytest.raises(ValueError, match="declare its unit"):
-        schema.key("points", schema.FloatVector(), (), doc="some points")
+        keys.key("points", keys.FloatVector(), (), doc="some points")
     with pytest.raises(ValueError, match="needs a one-line description"):
-        schema.key("length", float, 1.0, "m")
-    assert schema.key("count", int, 1, doc="how many").unit == "-"
+        keys.key("length", float, 1.0, "m")
+    assert keys.key("count", int, 1, doc="how many").unit == "-"
     for k in schema.iter_keys():
         assert k.unit, k.path
 
 
 def test_vector_type_is_checked():
-    k = schema.key("origin", schema.FloatVector(3), (0.0, 0.0, 0.0), "m", "a point")
+    k = keys.key("origin", keys.FloatVector(3), (0.0, 0.0, 0.0), "m", "a point")
     assert k.coerce([1, 2.5, 3]) == (1.0, 2.5, 3.0)
-    with pytest.raises(schema.TypeMismatch, match="3 are required"):
+    with pytest.raises(keys.TypeMismatch, match="3 are required"):
         k.coerce([1.0, 2.0])
-    with pytest.raises(schema.TypeMismatch, match="not a number"):
+    with pytest.raises(keys.TypeMismatch, match="not a number"):
         k.coerce([1.0, "x", 2.0])
 
 
 def test_reference_doc_is_up_to_date():
     committed = (ROOT / "docs" / "case_reference.md").read_text(encoding="utf-8")
-    assert committed == schema.reference_markdown(), (
-        "docs/case_reference.md is stale: run `python -m pysphysics.io.schema > docs/case_reference.md`")
+    assert committed == reference_markdown(), (
+        "docs/case_reference.md is stale: run `python -m pysphysics.case_reference > docs/case_reference.md`")
 
 
 def test_reference_doc_mentions_every_key():
-    text = schema.reference_markdown()
+    text = reference_markdown()
     for sec in schema.iter_sections():
         if sec.path:
             assert f"## `[{sec.path}]`" in text

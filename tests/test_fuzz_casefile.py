@@ -34,7 +34,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pysphysics.io import schema
+from pysphysics.io import rules, schema
 from pysphysics.io.casefile import Case, CaseError, load_case
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -360,11 +360,11 @@ def test_particle_estimate_matches_the_generators():
         scene = dambreak(dim, dx, layers, 4.0, 4.0, 1.0, 2.0, tank_width=1.0, column_depth=0.6)
         tank = (4.0, 1.0, 4.0) if dim == 3 else (4.0, 4.0)
         water = (1.0, 0.6, 2.0) if dim == 3 else (1.0, 2.0)
-        assert schema.estimate_particles(dx, layers, tank, water) == (len(scene.fluid), len(scene.boundary))
+        assert rules.estimate_particles(dx, layers, tank, water) == (len(scene.fluid), len(scene.boundary))
         scene = still_water(dim, dx, layers, 1.0, 0.7, 0.5, tank_width=0.8)
         tank = (1.0, 0.8, 0.7) if dim == 3 else (1.0, 0.7)
         water = (1.0, 0.8, 0.5) if dim == 3 else (1.0, 0.5)
-        assert schema.estimate_particles(dx, layers, tank, water) == (len(scene.fluid), len(scene.boundary))
+        assert rules.estimate_particles(dx, layers, tank, water) == (len(scene.fluid), len(scene.boundary))
 
 
 def size_error(path, overrides=()) -> str:
@@ -377,7 +377,7 @@ def size_error(path, overrides=()) -> str:
 
 def test_small_memory_limit_refuses_the_default_case(monkeypatch):
     # the default dam break: 5,000 fluid + 2,432 wall particles = 7,432 (README), ~2.8 MiB at 400 B
-    monkeypatch.setattr(schema, "available_memory_bytes", lambda: 2 * 2**20)
+    monkeypatch.setattr(rules, "available_memory_bytes", lambda: 2 * 2**20)
     msg = size_error(DAMBREAK)
     assert str(DAMBREAK) in msg
     assert "7,432 particles" in msg and "5,000 fluid" in msg and "2,432" in msg
@@ -385,12 +385,12 @@ def test_small_memory_limit_refuses_the_default_case(monkeypatch):
     suggestion = float(re.search(r"resolution\.dx = ([0-9.e-]+) m \(about", msg).group(1))
     assert suggestion > 0.02
     load_case(DAMBREAK, [f"resolution.dx={suggestion}"])  # the suggested dx fits
-    monkeypatch.setattr(schema, "available_memory_bytes", lambda: 2**20)
+    monkeypatch.setattr(rules, "available_memory_bytes", lambda: 2**20)
     msg = size_error(STILL)
     assert str(STILL) in msg and "4,000 particles" in msg
-    monkeypatch.setattr(schema, "available_memory_bytes", lambda: 100)  # nothing fits
+    monkeypatch.setattr(rules, "available_memory_bytes", lambda: 100)  # nothing fits
     assert "even the coarsest" in size_error(STILL)
-    monkeypatch.setattr(schema, "available_memory_bytes", lambda: None)  # unknown: no memory check
+    monkeypatch.setattr(rules, "available_memory_bytes", lambda: None)  # unknown: no memory check
     load_case(DAMBREAK)
 
 
@@ -404,16 +404,16 @@ def test_absurd_dx_is_refused():
 
 
 def test_int32_particle_ids(monkeypatch):
-    monkeypatch.setattr(schema, "available_memory_bytes", lambda: 10**18)
+    monkeypatch.setattr(rules, "available_memory_bytes", lambda: 10**18)
     msg = size_error(DAMBREAK, ["resolution.dx=2e-5"])  # 5e9 fluid particles
     assert "int32" in msg and "2,147,483,647" in msg
     suggestion = float(re.search(r"resolution\.dx = ([0-9.e-]+) m \(about", msg).group(1))
     case = load_case(DAMBREAK, [f"resolution.dx={suggestion}"])
     d = case.dambreak
-    assert sum(schema.estimate_particles(suggestion, 4, (d.tank_length, d.tank_height),
+    assert sum(rules.estimate_particles(suggestion, 4, (d.tank_length, d.tank_height),
                                          (d.column_width, d.column_height))) <= 2**31 - 1
 
 
 def test_available_memory_is_positive():
-    avail = schema.available_memory_bytes()
+    avail = rules.available_memory_bytes()
     assert avail is None or avail > 0

@@ -7,7 +7,8 @@ import math
 import pytest
 
 from pysphysics.cli import main
-from pysphysics.io import schema
+from pysphysics.case_reference import reference_markdown
+from pysphysics.io import rules, schema
 from pysphysics.io.casefile import CaseError, load_case
 from pysphysics.plausibility import VISCOUS_LIMIT, duration_text, run_estimate
 from pysphysics.runner import build, describe
@@ -68,7 +69,7 @@ def test_hard_bounds_keep_their_messages_and_plausible_ranges_are_documented():
     k = schema.find_key("fluid.gravity")
     assert k.violation(0.0) == "> 0 m/s^2" and k.implausibility(0.0) is not None
     assert k.implausibility(9.81) is None and k.implausibility(1.62) is None  # Earth, the Moon
-    text = schema.reference_markdown()
+    text = reference_markdown()
     assert "| > 0; plausible: 1 to 100000 |" in text  # fluid.rho0
     assert "`max_particle_steps`" in text and "## Checks of the built case" in text
 
@@ -123,7 +124,7 @@ def test_the_estimate_is_particles_times_steps_at_the_first_dt(repo):
     d = setup.derived
     assert est["steps"] == pytest.approx(1.0 / d["first_dt"])  # dambreak_2d.toml: end_time 1 s
     assert est["particle_steps"] == pytest.approx(est["steps"] * setup.particles.n)
-    assert est["seconds"] == pytest.approx(est["particle_steps"] / schema.THROUGHPUT)
+    assert est["seconds"] == pytest.approx(est["particle_steps"] / rules.THROUGHPUT)
     assert "run length       ~" in describe(setup) and "guards.max_particle_steps" in describe(setup)
     assert duration_text(3e8) == "9.5 years" and duration_text(1e5) == "28 h"
 
@@ -137,8 +138,8 @@ def test_the_longest_documented_run_is_well_inside_the_limit(repo):
     case = load_case(repo / "cases" / "wavetank_flap.toml",
                      validation_overrides("flap", 0.5, 0.005, depth_particles, gap=gap) + list(extra))
     est = run_estimate(build(case))
-    assert 1e10 < est["particle_steps"] < schema.MAX_PARTICLE_STEPS / 5
-    assert case.guards.max_particle_steps == schema.MAX_PARTICLE_STEPS == 1e11
+    assert 1e10 < est["particle_steps"] < rules.MAX_PARTICLE_STEPS / 5
+    assert case.guards.max_particle_steps == rules.MAX_PARTICLE_STEPS == 1e11
 
 
 # --------------------------------------------------------------------------

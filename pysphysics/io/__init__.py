@@ -1,7 +1,7 @@
 """Input/output: case files (:mod:`.casefile`, keys declared in :mod:`.schema`).
 
-``load_case``, ``CaseError`` and ``Case`` are imported lazily so that
-``python -m pysphysics.io.schema`` does not import the schema twice.
+``load_case``, ``CaseError`` and ``Case`` are imported lazily, so that importing one of the
+submodules (the meta-schema, the writers) does not load the loader.
 """
 
 __all__ = ["load_case", "CaseError", "Case", "parse_override"]

@@ -25,7 +25,8 @@ except ImportError:  # Python < 3.11
     import tomli as tomllib
 
 from . import schema as _schema
-from .schema import SCHEMA, Key, RuleViolation, Section, TypeMismatch, describe_value, format_value
+from .keys import Key, RuleViolation, Section, TypeMismatch, describe_value, format_value
+from .schema import SCHEMA
 
 __all__ = ["CaseError", "Case", "Node", "Override", "load_case", "parse_override", "value_ref",
            "case_error"]

@@ -14,7 +14,7 @@ of points is built, no frame is interpolated -- three sizes:
 * **working memory** of one frame (:data:`WORK_BYTES_PER_VALUE` per coordinate and value of every
   point, plus a frame's CSV text; images: the canvas, and for a GIF every frame): at most the
   memory available on this machine (``MemAvailable``, as the solver's "case too big" check in
-  :mod:`pysphysics.io.schema` reads it).
+  :mod:`pysphysics.io.rules` reads it).
 
 Beyond a limit :class:`TooBig` (a ``ValueError``; the commands answer it with exit code 2) says,
 in one paragraph, the three sizes, the limit exceeded and how to make the request smaller, with a
@@ -31,7 +31,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
-from pysphysics.io import schema
+from pysphysics.io import rules
 
 __all__ = ["TooBig", "Size", "MAX_POINTS", "MAX_OUTPUT_BYTES", "MAX_IMAGE_PIXELS",
            "WORK_BYTES_PER_VALUE", "FILE_BYTES_PER_VALUE", "CSV_BYTES_PER_VALUE",
@@ -89,9 +89,9 @@ class TooBig(ValueError):
 def available_memory() -> int | None:
     """Memory this machine can give a new allocation, in bytes (None: unknown, not checked).
 
-    The solver's reading of ``MemAvailable`` (:func:`pysphysics.io.schema.available_memory_bytes`);
+    The solver's reading of ``MemAvailable`` (:func:`pysphysics.io.rules.available_memory_bytes`);
     module-level so that tests can monkeypatch it."""
-    return schema.available_memory_bytes()
+    return rules.available_memory_bytes()
 
 
 def count_text(n: float | int) -> str:
