@@ -40,7 +40,10 @@ import json, sys, time
 sys.path.insert(0, sys.argv[1])
 from pysphysics.io.casefile import load_case
 from pysphysics.jit import set_threads
-from pysphysics.runner import build
+try:  # the case assembly's room since the redesign; runner.build before it (an older baseline)
+    from pysphysics.assemble import build
+except ImportError:
+    from pysphysics.runner import build
 set_threads(int(sys.argv[4]))
 case = load_case(sys.argv[1] + "/cases/" + sys.argv[2], json.loads(sys.argv[3]))
 sim = build(case).simulation

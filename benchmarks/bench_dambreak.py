@@ -27,7 +27,7 @@ STARTUP_SNIPPET = """
 import time, sys
 t0 = time.perf_counter()
 from pysphysics.io.casefile import load_case
-from pysphysics.runner import build
+from pysphysics.assemble import build
 s = build(load_case(sys.argv[1]))
 t1 = time.perf_counter()
 s.simulation.advance(1.0)
@@ -51,7 +51,7 @@ def rates(steps, overrides, threads_list):
     import numba
 
     from pysphysics.io.casefile import load_case
-    from pysphysics.runner import build
+    from pysphysics.assemble import build
 
     setup = build(load_case(CASE, overrides))
     sim = setup.simulation

@@ -105,7 +105,7 @@ def main(argv=None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.command == "check":
-        from .runner import build, describe
+        from .assemble import build, describe
 
         try:
             derived = describe(build(case))

@@ -12,9 +12,9 @@ some faults only show once the particles exist and the first time step is known:
 * gauges and probes outside the tank or inside a solid, which record NaN for the whole run
   (:func:`check_gauges`).
 
-Each check is a pure function of the case and the built :class:`~pysphysics.runner.Setup` (or
+Each check is a pure function of the case and the built :class:`~pysphysics.assemble.Setup` (or
 its scene) and raises :class:`~pysphysics.io.casefile.CaseError` with a one-paragraph message
-naming the file or ``--set``, the keys, their values and what was expected. ``runner.build``
+naming the file or ``--set``, the keys, their values and what was expected. ``assemble.build``
 calls :func:`check_setup` last, so ``pysphysics check`` and ``pysphysics run`` refuse such a
 case (exit code 2) before a step is taken.
 """
@@ -254,7 +254,7 @@ CHECKS = (check_time_step, check_viscous_stability, check_run_length, check_gaug
 
 def check_setup(case, setup, end_time: float | None = None) -> None:
     """Every check of this module, the most basic first; called at the end of
-    :func:`pysphysics.runner.build` (``end_time``: the run's end when it is not
+    :func:`pysphysics.assemble.build` (``end_time``: the run's end when it is not
     ``case.end_time``, e.g. ``--end-time``)."""
     check_time_step(case, setup)
     check_viscous_stability(case, setup)

@@ -6,7 +6,7 @@ import pytest
 
 from pysphysics.cases.dambreak import dambreak, obstacle_boxes
 from pysphysics.io.casefile import CaseError, load_case
-from pysphysics.runner import build
+from pysphysics.assemble import build
 
 BOX = (0.6635, 0.8245, 0.2985, 0.7015, 0.0, 0.161)
 

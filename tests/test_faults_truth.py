@@ -152,9 +152,9 @@ def interrupted_run(repo, out, extra, capsys, monkeypatch):
     """A run stopped by SIGINT after a few steps; returns the restart command it printed."""
     import signal
 
-    from pysphysics import runner
+    from pysphysics import solver
 
-    real_run = runner.Simulation.run
+    real_run = solver.Simulation.run
 
     def run(self, end_time, output_times=(), observers=(), stop=None):
         class Interrupt:
@@ -167,7 +167,7 @@ def interrupted_run(repo, out, extra, capsys, monkeypatch):
 
         return real_run(self, end_time, output_times, [*observers, Interrupt()], stop)
 
-    monkeypatch.setattr(runner.Simulation, "run", run)
+    monkeypatch.setattr(solver.Simulation, "run", run)
     rc = main(run_args(repo, out, end="0.04", extra=extra))
     monkeypatch.undo()
     err = capsys.readouterr().err

@@ -7,7 +7,7 @@ from pysphysics.cli import main
 from pysphysics.guards import EXIT_DIVERGED, EXIT_PARTICLES_LOST, GuardFailure
 from pysphysics.io.casefile import load_case
 from pysphysics.post.results import read_series
-from pysphysics.runner import build
+from pysphysics.assemble import build
 
 COARSE = ["resolution.dx=0.05"]
 

@@ -8,7 +8,7 @@ from pysphysics.io.casefile import load_case
 
 
 def run(repo, integrator, end=0.25):
-    from pysphysics.runner import build, fluid_outside_tank
+    from pysphysics.assemble import build, fluid_outside_tank
 
     case = load_case(repo / "cases" / "dambreak_2d.toml",
                      ["resolution.dx=0.05", f"time.integrator={integrator}"])
@@ -65,7 +65,7 @@ def test_a_step_after_a_cut_short_one_still_ends_on_its_target(repo, integrator)
     """After a tiny step (one cut to land on an output time), the next target is far beyond twice
     that step but closer than a stable step: the step must still end exactly on it (a restarted
     run overshot its end time by 1 % of a step this way)."""
-    from pysphysics.runner import build
+    from pysphysics.assemble import build
 
     sim = build(load_case(repo / "cases" / "dambreak_2d.toml",
                           ["resolution.dx=0.05", f"time.integrator={integrator}"])).simulation

@@ -7,7 +7,7 @@ from pysphysics.boundaries.mdbc import ghost_points
 from pysphysics.cases.dambreak import dambreak
 from pysphysics.cases.geometry import tank_walls
 from pysphysics.io.casefile import CaseError, load_case
-from pysphysics.runner import build, fluid_outside_tank
+from pysphysics.assemble import build, fluid_outside_tank
 
 DX = 0.1
 

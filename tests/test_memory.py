@@ -4,7 +4,7 @@ import pytest
 
 from pysphysics.io.casefile import load_case
 from pysphysics.memory import add_arrays, run_bytes
-from pysphysics.runner import build
+from pysphysics.assemble import build
 
 
 @pytest.mark.parametrize("overrides", [

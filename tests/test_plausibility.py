@@ -11,7 +11,7 @@ from pysphysics.case_reference import reference_markdown
 from pysphysics.io import rules, schema
 from pysphysics.io.casefile import CaseError, load_case
 from pysphysics.plausibility import VISCOUS_LIMIT, duration_text, run_estimate
-from pysphysics.runner import build, describe
+from pysphysics.assemble import build, describe
 
 COARSE = ["resolution.dx=0.1"]  # the dam break in 712 particles: builds in milliseconds
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pysphysics.io.casefile import load_case
-from pysphysics.runner import build, fluid_outside_tank
+from pysphysics.assemble import build, fluid_outside_tank
 
 
 @pytest.fixture(scope="module")

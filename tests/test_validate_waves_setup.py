@@ -7,7 +7,7 @@ import pytest
 
 from pysphysics.io.casefile import load_case
 from pysphysics.post import validate_waves as vw
-from pysphysics.runner import build
+from pysphysics.assemble import build
 from pysphysics.waves import group_velocity, period_from_kh
 
 

@@ -8,7 +8,8 @@ import pytest
 from pysphysics.io import checkpoint as ckpt
 from pysphysics.io.casefile import CaseError, load_case
 from pysphysics.boundaries.wavemakers import wavemaker
-from pysphysics.runner import build, run_case
+from pysphysics.assemble import build
+from pysphysics.runner import run_case
 from pysphysics.waves import transfer_function, wavenumber
 
 # A coarse flume that runs a few hundred steps in seconds; gauges off unless a test asks.
@@ -164,7 +165,7 @@ def test_restart_with_a_moving_paddle_is_identical(repo, tmp_path, short_run):
 
 
 def test_damping_zone_and_wavemaker_are_described(repo):
-    from pysphysics.runner import describe
+    from pysphysics.assemble import describe
 
     case = load(repo, extra=["wavetank.damping_length=0.8", "wavetank.beach_slope=0.0"])
     text = describe(build(case))

@@ -1,5 +1,3 @@
-"""Boundary models."""
-
-from .dynamic import initial_wall_density
-
-__all__ = ["initial_wall_density"]
+"""Boundaries: wall models (dynamic boundary particles, mDBC), paddle motions and wavemaker
+theory, the damping zone. They depend on the core's primitives (kernels, cell lists, the linear
+solver), never on the scheme."""
