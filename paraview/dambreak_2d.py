@@ -1,10 +1,12 @@
 """ParaView view of the 2D dam break (cases/dambreak_2d.toml): 4 m x 4 m tank, square view.
 
-    pvpython --force-offscreen-rendering paraview/dambreak_2d.py [RUNDIR]
-        [--time T] [--screenshot PNG]
+    pvpython paraview/dambreak_2d.py [RUNDIR] [--time T] [--screenshot PNG]
+    xvfb-run -a -s "-screen 0 1280x1024x24 -noreset" pvpython paraview/dambreak_2d.py ...
 
 RUNDIR defaults to runs/dambreak_2d (relative to the current directory); every option of
-paraview/pysphysics_view.py applies. Run `pysphysics surface RUNDIR` first to see the free surface.
+paraview/pysphysics_view.py applies. The second line is for a machine without a display:
+Debian's pvpython needs an X server even with --force-offscreen-rendering (docs/paraview.md).
+Run `pysphysics surface RUNDIR` first to see the free surface.
 """
 
 import os

@@ -1,10 +1,12 @@
 """ParaView view of still water (cases/still_water_2d.toml): the hydrostatic pressure field.
 
-    pvpython --force-offscreen-rendering paraview/still_water_2d.py [RUNDIR]
-        [--time T] [--screenshot PNG]
+    pvpython paraview/still_water_2d.py [RUNDIR] [--time T] [--screenshot PNG]
+    xvfb-run -a -s "-screen 0 1280x1024x24 -noreset" pvpython paraview/still_water_2d.py ...
 
 RUNDIR defaults to runs/still_water_2d (relative to the current directory); every option of
-paraview/pysphysics_view.py applies. Run `pysphysics surface RUNDIR` first to see the free surface.
+paraview/pysphysics_view.py applies. The second line is for a machine without a display:
+Debian's pvpython needs an X server even with --force-offscreen-rendering (docs/paraview.md).
+Run `pysphysics surface RUNDIR` first to see the free surface.
 """
 
 import os

@@ -1,6 +1,6 @@
 """The post-processing subcommands (probe, grid, surface, integrate, render) end to end: outputs,
-one-line errors with exit code 2, a run that stopped midway, one tiny real run, and the ParaView
-script when pvpython is installed."""
+one-line errors with exit code 2, a run that stopped midway and one tiny real run. The ParaView
+scripts are tested in test_paraview.py."""
 
 from __future__ import annotations
 
@@ -147,19 +147,6 @@ def test_cli_on_a_tiny_real_run(tmp_path, capsys):
     assert code == 0, err
     z = read_gauges(run_dir / "post" / "surface" / "gauges.csv")["z_surface [m] at x=0.5"]
     assert z[0] == pytest.approx(2.0, abs=0.025)
-
-
-@pytest.mark.skipif(shutil.which("pvpython") is None, reason="ParaView's pvpython is not installed")
-def test_paraview_script_headless(run_dir, tmp_path, capsys):
-    assert main(["surface", str(run_dir)]) == 0
-    assert main(["probe", str(run_dir), "--point", "0.5,0.25", "--line", "0.5,0:0.5,0.6"]) == 0
-    capsys.readouterr()
-    shot = tmp_path / "view.png"
-    proc = subprocess.run([shutil.which("pvpython"), "--force-offscreen-rendering",
-                           str(REPO / "paraview" / "still_water_2d.py"), str(run_dir), "--screenshot", str(shot),
-                           "--size", "640", "400"], capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_help_lists_the_post_commands():
