@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from pysphysics.jit import Specialised
-from pysphysics.scheme import count_neighbours
+from pysphysics.neighbours import count_neighbours
 
 REPO = Path(__file__).resolve().parents[1]
 CASES = {
@@ -43,7 +43,7 @@ def measure(name, steps, threads_list):
     import numba
 
     from pysphysics.io.casefile import load_case
-    from pysphysics.runner import build
+    from pysphysics.assemble import build
 
     path, overrides, t_dev = CASES[name]
     setup = build(load_case(path, overrides))

@@ -21,7 +21,7 @@ What is measured, and how:
   the thread counts alternating; medians are reported. By default a timed block is about 2e6
   particle-steps in 2D and 5e5 in 3D (5 to 100 steps) and the warm-up as long. Per row:
   particle-steps/s; neighbour evaluations/s, COUNTED (the in-support pairs the pair loop
-  evaluates, from ``pysphysics.scheme.count_neighbours`` as in ``bench_interactions.py``, times
+  evaluates, from ``pysphysics.neighbours.count_neighbours`` as in ``bench_interactions.py``, times
   the integrator's rate evaluations per step); the same per thread; ns per particle-step; the
   split of a step from ``sim.timings`` (sort, rates = pressure + pair loop, the pair loop
   alone, boundaries = moving walls + damping zone + mDBC wall pass, rest = integration + guards + snapshot); the cost per particle-step relative to the smallest size of the same case,
@@ -90,8 +90,14 @@ RESULT_TAG = "SUITE-RESULT "
 FULL = dict(sizes_2d=[10_000, 40_000, 160_000, 640_000], sizes_3d=[30_000, 120_000, 500_000],
             threads=[1, 2], precisions=["float64", "float32"], terms_size=40_000,
             terms_steps=10, terms_rounds=3, startup=True)
+# --quick (the test of this script) times the variants that compile no pair loop of their own
+# beyond the ones the test suite compiles anyway: each other variant is a numba specialisation,
+# ~20 s of compile that would only test this script's bookkeeping again.
+QUICK_TERMS = ["baseline (default case)", "time.integrator=leapfrog", "time.integrator=verlet",
+               "physics.precision=float32", "boundaries.model=mdbc"]
 QUICK = dict(sizes_2d=[2_000, 8_000], sizes_3d=[10_000], threads=[1], precisions=["float64"],
-             steps=2, warmup=2, terms_size=2_000, terms_steps=2, terms_rounds=1, startup=False)
+             steps=2, warmup=2, terms_size=2_000, terms_steps=2, terms_rounds=1, startup=False,
+             terms=QUICK_TERMS)
 
 COLUMNS = [
     "case", "dim", "dx", "n", "n_fluid", "precision", "threads", "steps", "evaluations_per_step",
@@ -111,7 +117,7 @@ STARTUP_COLUMNS = ["case", "n", "cache", "build_s", "first_step_s"]
 def prepare(path, overrides, warmup: int):
     """Build the case and advance it ``warmup`` steps."""
     from pysphysics.io.casefile import load_case
-    from pysphysics.runner import build
+    from pysphysics.assemble import build
 
     setup = build(load_case(path, overrides))
     for _ in range(warmup):
@@ -123,7 +129,7 @@ def neighbour_counts(setup) -> np.ndarray:
     """In-support neighbours of each particle as the pair loop visits them: fluid particles from
     fluid and walls, walls from fluid only (as ``bench_interactions.py`` counts them)."""
     from pysphysics.jit import Specialised
-    from pysphysics.scheme import count_neighbours
+    from pysphysics.neighbours import count_neighbours
 
     p, c = setup.particles, setup.simulation.cells
     counts = np.zeros(p.n, dtype=np.int64)
@@ -228,7 +234,7 @@ def measure_size(spec: dict) -> dict:
 # --- sizes -------------------------------------------------------------------------------------
 def particle_count(path, overrides, dx: float) -> int:
     from pysphysics.io.casefile import load_case
-    from pysphysics.runner import build
+    from pysphysics.assemble import build
 
     return build(load_case(path, overrides + [f"resolution.dx={dx}"])).particles.n
 
@@ -369,6 +375,8 @@ def term_rows(opts) -> list[dict]:
     dx, _ = dx_for(path, base, 2, opts["terms_size"])
     steps, rounds = opts["terms_steps"], max(opts["terms_rounds"], opts["repeat"])
     variants = term_variants(steps)
+    if opts.get("terms"):
+        variants = [v for v in variants if v[0] in opts["terms"]]
     setups = [prepare(path, base + ov + [f"resolution.dx={dx}"], max(2, steps))
               for _, ov in variants]
     times = [[] for _ in variants]
@@ -386,7 +394,7 @@ STARTUP_SNIPPET = """
 import sys, time
 t0 = time.perf_counter()
 from pysphysics.io.casefile import load_case
-from pysphysics.runner import build
+from pysphysics.assemble import build
 s = build(load_case(sys.argv[1], sys.argv[2:]))
 t1 = time.perf_counter()
 s.simulation.advance(1.0)

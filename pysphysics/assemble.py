@@ -18,21 +18,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from .boundaries.damping import DampingZone
-from .boundaries.mdbc import ModifiedDynamicBoundary
+from .boundaries.models import BOUNDARY_MODELS
 from .boundaries.motion import MovingBoundaries
 from .boundaries.wavemakers import wavemaker
 from .cases import GENERATORS
 from .cases.geometry import distance_to_box
 from .derived import HEADROOM, particle_mass, smoothing_length, wall_layers
 from .eos import hydrostatic_density, speed_of_sound, tait_b
+from .filters import DENSITY_FILTERS
 from .guards import Bounds, Guards
-from .integrators import INTEGRATORS
+from .integrators import INTEGRATORS, make_integrator
 from .kernels import support_radius
 from .memory import run_bytes
 from .neighbours import CellList
 from .particles import ParticleSet
 from .scheme import Scheme
 from .solver import Simulation, TimeStepControl
+from .terms import DENSITY_DIFFUSIONS, VISCOSITIES
 
 
 @dataclass
@@ -125,31 +127,27 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
         MovingBoundaries.tag(particles, scene.boundary_motion)
 
     ph = case.physics
-    art = ph.artificial if ph.viscosity == "artificial" else None
-    diffusion_table = getattr(ph, ph.density_diffusion, None) if ph.density_diffusion != "none" else None
+    wall_model = BOUNDARY_MODELS[case.boundaries.model]
+    # Each method's parameters as the case gives them, read through its registry: the parameters of
+    # a method not selected are not in the compiled loop (0 by convention in the Scheme).
+    visc = VISCOSITIES.parameters_of(case)
+    sps = {k: visc[k] for k in ("smagorinsky", "blin") if k in visc}
+    every = DENSITY_FILTERS.parameters_of(case).get("every")
     scheme = Scheme(dim=dim, kernel=ph.kernel, viscosity=ph.viscosity, h=h,
-                    alpha=art.alpha if art else 0.0, beta=art.beta if art else 0.0,
-                    nu=(getattr(ph, ph.viscosity).kinematic_viscosity
-                        if ph.viscosity in ("laminar", "laminar_sps") else 0.0),
-                    sps_delta=dx,
-                    smagorinsky=ph.laminar_sps.smagorinsky if ph.viscosity == "laminar_sps" else 0.12,
-                    blin=ph.laminar_sps.blin if ph.viscosity == "laminar_sps" else 0.0066,
-                    precision=ph.precision,
-                    density_filter=ph.density_filter,
-                    filter_every=(getattr(ph, ph.density_filter).every
-                                  if ph.density_filter != "none" else 30),
+                    alpha=visc.get("alpha", 0.0), beta=visc.get("beta", 0.0),
+                    nu=visc.get("kinematic_viscosity", 0.0), sps_delta=dx, **sps,
+                    precision=ph.precision, density_filter=ph.density_filter,
+                    **({"filter_every": every} if every is not None else {}),
                     diffusion=ph.density_diffusion,
-                    delta=diffusion_table.delta if diffusion_table else 0.0,
+                    delta=DENSITY_DIFFUSIONS.parameters_of(case).get("delta", 0.0),
                     c0=c0, rho0=fl.rho0, g=fl.gravity, gamma=fl.gamma,
-                    wall_continuity=case.boundaries.model == "dynamic")
+                    wall_continuity=wall_model.data["wall_continuity"])
     walls = None
-    if case.boundaries.model == "mdbc":
-        walls = ModifiedDynamicBoundary.for_scene(scene, particles.n_fluid, scheme.kernel_id, h,
-                                                  scheme.kernel_alpha, fl.rho0, support)
-    if case.time.integrator == "verlet":
-        integrator = INTEGRATORS["verlet"](case.time.verlet.euler_every)
-    else:
-        integrator = INTEGRATORS[case.time.integrator]()
+    if wall_model.data["wall_pass"] is not None:
+        walls = wall_model.data["wall_pass"].for_scene(scene, particles.n_fluid, scheme.kernel_id,
+                                                       h, scheme.kernel_alpha, fl.rho0, support)
+    integrator = make_integrator(case.time.integrator,
+                                 **INTEGRATORS.parameters_of(case, case.time.integrator))
 
     wall = layers * dx
     lower = scene.tank_lower - wall - support

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 
-from .kernel_support import SUPPORT_RADIUS
+from .kernels import support_radius
 
 # Room above the tank walls for splashes before particles are clamped into the top cells (m, as a
 # fraction of the tank height). Clamped particles are still handled correctly, only more slowly.
@@ -36,7 +36,7 @@ def particle_mass(case) -> float:
 
 def min_wall_layers(h_factor: float, kernel: str = "wendland_c2") -> int:
     """Wall layers that cover the kernel support: ceil(support_radius * h_factor) (in dx)."""
-    return max(1, math.ceil(SUPPORT_RADIUS[kernel] * h_factor - 1e-9))
+    return max(1, math.ceil(support_radius(kernel) * h_factor - 1e-9))
 
 
 def wall_layers(case) -> int:

@@ -633,10 +633,14 @@ class Guards:
         if self.paddle is not None:
             self._face[:3] = self.paddle.face_line(sim.time)
             self._face[3] = 1.0
-        n_rho, n_out, n_pen = classify_particles(
-            p.pos, p.rho, p.n_fluid, b.domain_lower, b.domain_upper, b.wall_lower, b.wall_upper,
-            b.wall_top, b.tolerance, self.rho_lo, self.rho_hi, b.floor_x, b.floor_z, self._face,
-            b.solids, self._flags)
+        backend = getattr(sim, "backend", None)
+        if backend is not None:  # classify_particles (above) on the backend's arrays
+            n_rho, n_out, n_pen = backend.classify(sim, self)
+        else:  # a simulation reduced to what the guards read (tests): its arrays on the host
+            n_rho, n_out, n_pen = classify_particles(
+                p.pos, p.rho, p.n_fluid, b.domain_lower, b.domain_upper, b.wall_lower,
+                b.wall_upper, b.wall_top, b.tolerance, self.rho_lo, self.rho_hi, b.floor_x,
+                b.floor_z, self._face, b.solids, self._flags)
         where = f"at t = {sim.time:.6g} s, step {sim.step_count}"
         flags = self._flags[: p.n_fluid]
         if n_rho:

@@ -21,6 +21,11 @@ Boundary particles (dynamic boundaries) evolve their density with the same schem
 move, except those with a prescribed motion, which the simulation places at each sub-step time
 (``sim.move_boundaries``). Their density is kept at or above rho0 so walls never attract fluid
 (Crespo et al. 2007).
+
+The integrators decide the order of a step; the simulation's backend does each operation
+(:mod:`pysphysics.backends`). The update kernels below are the CPU backend's implementation of
+``backend.integrate`` (:class:`pysphysics.backends.IntegrationKernels`): a step calls them as
+``sim.backend.integrate.<name>(...)``, never directly.
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ import numpy as np
 from numba import njit
 
 from .jit import SERIAL
+from .registry import Method, Parameter, Registry
 
 
 @njit(**SERIAL)
@@ -98,7 +104,8 @@ class Symplectic:
 
     name = "symplectic"
     evaluations_per_step = 2
-    corrector = staticmethod(symplectic_corrector)
+    #: the update kernel of the second half of the step (``backend.integrate.<corrector>``)
+    corrector = "symplectic_corrector"
 
     def setup(self, particles):
         self._pos0 = np.empty_like(particles.pos)
@@ -116,17 +123,18 @@ class Symplectic:
 
     def step(self, sim) -> float:
         p = sim.particles
+        kernels = sim.backend.integrate
         sim.sort()
         sim.evaluate_rates()
         dt = sim.choose_dt()
-        symplectic_predictor(p.pos, p.vel, p.rho, sim.acc, sim.drho, p.n_fluid, dt, sim.rho0,
-                             self._pos0, self._vel0, self._rho0)
+        kernels.symplectic_predictor(p.pos, p.vel, p.rho, sim.acc, sim.drho, p.n_fluid, dt,
+                                     sim.rho0, self._pos0, self._vel0, self._rho0)
         sim.move_boundaries(sim.time + 0.5 * dt)
         # Rates at n+1/2 reuse the cell order of step n: particles moved by < 0.01 h (CFL), so the
         # ranges still hold every pair inside the support except at its very edge, where W' ~ 0.
         sim.evaluate_rates()
-        self.corrector(p.pos, p.vel, p.rho, sim.acc, sim.drho, p.n_fluid, dt, sim.rho0,
-                       self._pos0, self._vel0, self._rho0)
+        getattr(kernels, self.corrector)(p.pos, p.vel, p.rho, sim.acc, sim.drho, p.n_fluid, dt,
+                                         sim.rho0, self._pos0, self._vel0, self._rho0)
         sim.move_boundaries(sim.time + dt)
         return dt
 
@@ -151,7 +159,7 @@ class PredictorCorrector(Symplectic):
     """SPHysics predictor-corrector; 2 rate evaluations per step."""
 
     name = "predictor_corrector"
-    corrector = staticmethod(predictor_corrector_final)
+    corrector = "predictor_corrector_final"
 
 
 @njit(**SERIAL)
@@ -215,20 +223,21 @@ class Leapfrog:
     def step(self, sim) -> float:
         p = sim.particles
         ex = p.extras
+        backend = sim.backend
         if self._dt_next is None:  # first step: the rates of state n
             sim.sort()
             sim.evaluate_rates()
-            np.copyto(ex["rate_acc"], sim.acc)
-            np.copyto(ex["rate_drho"], sim.drho)
+            backend.copy(ex["rate_acc"], sim.acc)
+            backend.copy(ex["rate_drho"], sim.drho)
             self._dt_next = sim.stable_dt()
         dt = sim.cap_dt(self._dt_next)
-        leapfrog_predict(p.pos, p.vel, p.rho, ex["rate_acc"], ex["rate_drho"], p.n_fluid, dt,
-                         sim.rho0)
+        backend.integrate.leapfrog_predict(p.pos, p.vel, p.rho, ex["rate_acc"], ex["rate_drho"],
+                                           p.n_fluid, dt, sim.rho0)
         sim.move_boundaries(sim.time + dt)
         sim.sort()  # permutes the rates at n in the extras with the particles
         sim.evaluate_rates()
-        leapfrog_correct(p.vel, p.rho, sim.acc, sim.drho, ex["rate_acc"], ex["rate_drho"],
-                         p.n_fluid, dt, sim.rho0)
+        backend.integrate.leapfrog_correct(p.vel, p.rho, sim.acc, sim.drho, ex["rate_acc"],
+                                           ex["rate_drho"], p.n_fluid, dt, sim.rho0)
         self._dt_next = sim.stable_dt()
         return dt
 
@@ -265,12 +274,30 @@ class Verlet:
         dt = sim.choose_dt()
         # The first step has no n-1 state: it is an Euler step.
         euler = self._count % self.euler_every == 0
-        verlet_update(p.pos, p.vel, p.rho, sim.acc, sim.drho, p.n_fluid, dt, sim.rho0,
-                      p.extras["vel_prev"], p.extras["rho_prev"], euler)
+        sim.backend.integrate.verlet_update(p.pos, p.vel, p.rho, sim.acc, sim.drho, p.n_fluid, dt,
+                                            sim.rho0, p.extras["vel_prev"], p.extras["rho_prev"],
+                                            euler)
         sim.move_boundaries(sim.time + dt)
         self._count += 1
         return dt
 
 
-INTEGRATORS = {"symplectic": Symplectic, "leapfrog": Leapfrog, "verlet": Verlet,
-               "predictor_corrector": PredictorCorrector}
+INTEGRATORS = Registry("time.integrator", "time integration scheme", "symplectic", [
+    Method("symplectic", "symplectic position-Verlet (Leimkuhler 1996), 2nd order",
+           data={"class": Symplectic}),
+    Method("leapfrog", "kick-drift-kick leapfrog, 2nd order, 1 rate evaluation per step (about "
+           "twice as fast as symplectic)", data={"class": Leapfrog}),
+    Method("verlet", "Verlet with periodic Euler steps, see [time.verlet]",
+           parameters=(Parameter("euler_every", int, 40, None,
+                                 "steps between the Euler steps of the Verlet scheme",
+                                 {"ge": 1}),),
+           table_doc='Parameters of integrator = "verlet".', data={"class": Verlet}),
+    Method("predictor_corrector", "predictor-corrector of SPHysics (Monaghan 1989)",
+           data={"class": PredictorCorrector}),
+])
+
+
+def make_integrator(name: str, **parameters):
+    """The integrator ``name`` of :data:`INTEGRATORS` with its parameters (the case's
+    ``[time.<name>]`` table)."""
+    return INTEGRATORS[name].data["class"](**parameters)

@@ -406,14 +406,14 @@ class Interpolator:
         if vol.size != n:
             raise ValueError(f"volumes has {vol.size} entries for {n} particles")
         if kernel not in KERNELS:
-            raise ValueError(f"unknown kernel {kernel!r}; expected one of {sorted(KERNELS)}")
+            raise ValueError(f"unknown kernel {kernel!r}; expected one of {', '.join(KERNELS.names)}")
         if not h > 0:
             raise ValueError("h must be positive")
         if n and not (np.isfinite(pos).all() and np.isfinite(vol).all()):
             raise ValueError("positions and volumes must be finite")
         self.dim = int(dim)
         self.kernel = kernel
-        self.kernel_id = KERNELS[kernel]
+        self.kernel_id = KERNELS.code(kernel)
         self.h = float(h)
         self.n = n
         self.support = support_radius(kernel) * self.h

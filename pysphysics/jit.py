@@ -37,6 +37,10 @@ INLINE_GUARD = dict(cache=True, error_model="numpy", inline="always")
 #: Flags for small inlined helpers (kernels, equation-of-state terms, pair terms).
 INLINE = dict(cache=True, fastmath=True, error_model="numpy", inline="always")
 
+#: Particles per work item of the parallel passes over particles (the pair loop, the mDBC wall
+#: pass): consecutive particles for cache locality, the chunks dealt round-robin to the threads.
+CHUNK = 64
+
 
 def _float_intrinsic(llvm_name: str, doc: str):
     """A two-argument float intrinsic (``llvm.<name>.f32/.f64``) callable from jitted code."""

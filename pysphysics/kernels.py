@@ -20,21 +20,27 @@ import math
 from numba import njit
 
 from .jit import INLINE, fmax, real
-
-from .kernel_support import SUPPORT_RADIUS
+from .registry import Method, Registry
 
 WENDLAND_C2 = 0
 CUBIC_SPLINE = 1
 QUINTIC_SPLINE = 2
 
-#: Readable names used in case files -> internal code used to specialise the compiled pair loop.
-KERNELS = {"wendland_c2": WENDLAND_C2, "cubic_spline": CUBIC_SPLINE,
-           "quintic_spline": QUINTIC_SPLINE}
+#: The kernels (``physics.kernel``): ``code`` specialises the compiled loops, ``data["support"]``
+#: is the support radius in units of h (it also sets the automatic number of wall layers).
+KERNELS = Registry("physics.kernel", "smoothing kernel", "wendland_c2", [
+    Method("wendland_c2", "Wendland (1995) C2 kernel, support 2h", code=WENDLAND_C2,
+           data={"support": 2.0}),
+    Method("cubic_spline", "Monaghan & Lattanzio (1985) cubic B-spline, support 2h",
+           code=CUBIC_SPLINE, data={"support": 2.0}),
+    Method("quintic_spline", "Morris et al. (1997) quintic spline, support 3h (wider, ~2.2x the "
+           "neighbours)", code=QUINTIC_SPLINE, data={"support": 3.0}),
+])
 
 
 def support_radius(kernel: str) -> float:
     """Support radius of ``kernel`` in units of h (W = 0 beyond it)."""
-    return SUPPORT_RADIUS[kernel]
+    return KERNELS[kernel].data["support"]
 
 
 def kernel_normalisation(kernel: str, h: float, dim: int) -> float:
@@ -47,7 +53,7 @@ def kernel_normalisation(kernel: str, h: float, dim: int) -> float:
         return 10.0 / (7.0 * math.pi * h**2) if dim == 2 else 1.0 / (math.pi * h**3)
     if kernel == "quintic_spline":
         return 7.0 / (478.0 * math.pi * h**2) if dim == 2 else 1.0 / (120.0 * math.pi * h**3)
-    raise ValueError(f"unknown kernel {kernel!r}; expected one of {sorted(KERNELS)}")
+    raise ValueError(f"unknown kernel {kernel!r}; expected one of {', '.join(KERNELS.names)}")
 
 
 @njit(**INLINE)

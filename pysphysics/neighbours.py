@@ -14,10 +14,12 @@ wasted on far particles (which the guards of the solver report anyway).
 
 from __future__ import annotations
 
-import numpy as np
-from numba import njit
+from typing import NamedTuple
 
-from .jit import INLINE, SERIAL
+import numpy as np
+from numba import literally, njit, prange
+
+from .jit import INLINE, PARALLEL, SERIAL
 
 
 @njit(**SERIAL)
@@ -77,6 +79,31 @@ def row_range(cc, row, ncell, dim, start, reach):
     return start[lo], start[hi + 1]
 
 
+@njit(**INLINE)
+def block_row_range(cc, row, nrows, ncell, dim, fluid_start, boundary_start, reach):
+    """Index range ``(j0, j1)`` of row ``row`` of a gather over both blocks: rows ``0..nrows-1``
+    are the fluid block's rows of cells around ``cc`` (:func:`row_range` with ``fluid_start``),
+    rows ``nrows..2 nrows-1`` the wall block's, in the same order;
+    ``nrows = (2 reach + 1)^(dim-1)``.
+
+    The gather of a pass over particles is then one loop, and visits the neighbours in the order
+    of the blocks-then-rows loops it replaces (so its sums round the same)::
+
+        cc = cell_coords(cell[i], ncell, dim)
+        for row in range(2 * nrows):  # nrows: the fluid block only
+            j0, j1 = block_row_range(cc, row, nrows, ncell, dim, fluid_start, boundary_start, reach)
+            for j in range(np.uint64(j0), np.uint64(j1)):
+                ...
+
+    For the cold passes (density filters, SPS velocity gradient, neighbour counting). The pair
+    loop keeps its own two loops: its density diffusion differs between the blocks, and it is the
+    measured hot path.
+    """
+    if row < nrows:
+        return row_range(cc, row, ncell, dim, fluid_start, reach)
+    return row_range(cc, row - nrows, ncell, dim, boundary_start, reach)
+
+
 @njit(**SERIAL)
 def counting_sort_block(pos, lo, hi, origin, inv_cell, ncell, cell, start, order, count):
     """Counting sort of particles ``lo..hi-1`` by cell.
@@ -122,6 +149,18 @@ def permute_vector(a, lo, order, buf):
         permute_scalar(a[d], lo, order, buf)
 
 
+class CellGrid(NamedTuple):
+    """The arrays a gather reads to find neighbours (:meth:`CellList.grid`), one argument of the
+    pair loop. ``reach`` cells per kernel support; ``fluid_start``/``boundary_start`` have
+    ``ncells + 1`` entries, the first sorted index of each cell in each block."""
+
+    cell: np.ndarray  # (n,) cell of each sorted particle
+    ncell: np.ndarray  # (dim,) cells per axis
+    reach: int
+    fluid_start: np.ndarray
+    boundary_start: np.ndarray
+
+
 class CellList:
     """Cell grid over a fixed box and the per-block cell ranges of the sorted particles.
 
@@ -154,6 +193,11 @@ class CellList:
         self._count = np.zeros(self.ncells, dtype=np.int64)
         self.cell = np.zeros(0, dtype=np.int64)
 
+    def grid(self) -> CellGrid:
+        """The arrays of the present sort (``cell`` is replaced when the particle count changes,
+        so take this after :meth:`sort`)."""
+        return CellGrid(self.cell, self.ncell, self.reach, self.fluid_start, self.boundary_start)
+
     def sort(self, particles, fluid=True, boundary=False):
         """Sort the fluid and/or boundary block of ``particles`` by cell, permuting every array."""
         n, nf = particles.n, particles.n_fluid
@@ -177,3 +221,27 @@ class CellList:
                 permute_vector(a, lo, order, buf)
             for a in particles.scalar_arrays():
                 permute_scalar(a, lo, order, ibuf if a.dtype == np.int64 else buf)
+
+
+@njit(**PARALLEL)
+def count_neighbours(dim, pos, cell, ncell, reach, fluid_start, boundary_start, n_fluid, radius,
+                     walls_from_walls, counts):
+    """Number of particles within ``radius`` found through the cell ranges (tests the search;
+    counts the pairs a benchmark's rates evaluate). With ``walls_from_walls`` False, boundary
+    particles look only at the fluid block, as in the pair loop."""
+    dim = literally(dim)
+    r2max = radius * radius
+    nrows = (2 * reach + 1) ** (dim - 1)
+    for i in prange(pos.shape[1]):
+        k = 0
+        nblocks = 2 if (i < n_fluid or walls_from_walls) else 1
+        cc = cell_coords(cell[i], ncell, dim)
+        for row in range(nblocks * nrows):
+            j0, j1 = block_row_range(cc, row, nrows, ncell, dim, fluid_start, boundary_start, reach)
+            for j in range(j0, j1):
+                r2 = 0.0
+                for d in range(dim):
+                    r2 += (pos[d, i] - pos[d, j]) ** 2
+                if r2 < r2max and j != i:
+                    k += 1
+        counts[i] = k

@@ -40,6 +40,7 @@ class ParticleOutput:
     def frame(self, sim):
         p = sim.particles
         sim.update_pressure()  # the pressure of the state written, not of the last half step
+        sim.to_host()  # the arrays a device backend holds, copied back
         self.writer.write(sim.time, p.pos.T, {
             "Velocity": p.vel.T, "Pressure": sim.pressure, "Density": p.rho, "Mass": p.mass,
             "Type": p.kind, "Id": p.pid,

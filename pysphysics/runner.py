@@ -203,6 +203,7 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
                               f"{sim.time:.6g} s, step {sim.step_count}")
             raise
     except GuardFailure as guard:
+        sim.to_host()  # the failure files read the state and the last good one
         outcome = f"failed ({guard.check})"
         failure = {"check": guard.check, "time": sim.time, "step": sim.step_count,
                    "particles": len(guard.offending)}
@@ -215,6 +216,7 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
             failure["failure_files_error"] = f"{error.filename}: {error.strerror or error}"
         raise
     finally:
+        sim.to_host()
         wall = time.perf_counter() - t_wall0
         summary = RunSummary(run_dir, setup.particles.n, sim.step_count, sim.time, wall,
                              clock.startup if clock else 0.0, clock.rate(sim) if clock else 0.0,

@@ -12,25 +12,78 @@ Equations (WCSPH, Monaghan 1992/1994; dynamic boundaries of Crespo et al. 2007):
 
 Fluid particles gather from fluid and boundary particles; boundary particles gather only from fluid
 particles (their density evolves, they do not move, boundary-boundary pairs are never visited).
+
+The passes a scheme runs beside the pair loop live in their own modules: the density filters in
+:mod:`pysphysics.filters`, the SPS stress pass in :mod:`pysphysics.sps`; the step's maxima are
+:mod:`pysphysics.reductions`' and the neighbour count :mod:`pysphysics.neighbours`'.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 from numba import get_num_threads, literally, njit, prange
 
-from .jit import GUARD, INLINE, PARALLEL, SERIAL, Specialised, fmax, real
-from .kernels import KERNELS, kernel_gradient, kernel_normalisation, kernel_value, support_radius
+from .filters import DENSITY_FILTERS
+from .jit import CHUNK, INLINE, PARALLEL, SERIAL, Specialised, fmax, real
+from .kernels import KERNELS, kernel_gradient, kernel_normalisation, support_radius
 from .neighbours import cell_coords, row_range
+from .registry import Method, Registry
+from .sps import sps_stress_pass
 from .terms import (ARTIFICIAL_VISCOSITY, DENSITY_DIFFUSIONS, FOURTAKAS, LAMINAR_SPS,
                     LAMINAR_VISCOSITY, NO_DIFFUSION, NO_VISCOSITY, VISCOSITIES,
                     artificial_viscosity, continuity_term, density_diffusion, laminar_viscosity,
-                    pair_reciprocals, pressure_term, sps_stress_over_rho)
+                    pair_reciprocals, pressure_term)
 
-CHUNK = 64  # particles per work item of the parallel pair loop
+
+class PairState(NamedTuple):
+    """What :func:`pair_rates` reads per particle: the state and the fields derived from it for
+    this evaluation, in the loop's precision except ``pos`` (float64, differenced before
+    rounding)."""
+
+    pos: np.ndarray  # (dim, n) positions (m), float64
+    vel: np.ndarray  # (dim, n) velocities (m/s)
+    rho: np.ndarray  # (n,) densities (kg/m^3)
+    mass: np.ndarray  # (n,) masses (kg)
+    volume: np.ndarray  # (n,) m/rho, read by density diffusion only (else a placeholder)
+    p_over_rho2: np.ndarray  # (n,) P/rho^2 from the equation of state
+    sound: np.ndarray  # (n,) speed of sound c (m/s)
+    sps: np.ndarray  # (6, n) SPS stress tau/rho^2 (laminar_sps only, else a placeholder)
+    n_fluid: int  # particles 0..n_fluid-1 are fluid, the rest walls
+
+
+class PairConstants(NamedTuple):
+    """The scalars of :func:`pair_rates`, in its precision: fixed for a run
+    (``Scheme._loop_constants``) but gravity, which the caller passes with each evaluation."""
+
+    h: float  # smoothing length (m)
+    support: float  # kernel support radius (m)
+    kernel_alpha: float  # kernel normalisation
+    eta2: float  # eta^2 = 0.01 h^2, keeps 1/(r^2 + eta^2) finite
+    visc_alpha: float  # artificial viscosity alpha
+    visc_beta: float  # artificial viscosity beta
+    nu0: float  # laminar kinematic viscosity (m^2/s)
+    delta_h_c0: float  # density diffusion delta h c0
+    hydrostatic_coef: tuple  # (a, b) of the Fourtakas term (Scheme.hydrostatic_coefficients)
+    wall_blocks: int  # 1: walls gather their continuity equation; 0: the wall model sets rho
+    gravity: np.ndarray  # (dim,) body force per unit mass (m/s^2)
+
+
+class PairRates(NamedTuple):
+    """What :func:`pair_rates` writes."""
+
+    drho: np.ndarray  # (n,) d rho/dt, every particle
+    acc: np.ndarray  # (dim, n) d v/dt, gravity included, fluid particles
+    visc_max: np.ndarray  # (n,) max_j |v_ij . r_ij| / (r_ij^2 + eta^2) for the time step
+
+
+# The defaults of the methods' parameters, declared once in their registries.
+_ARTIFICIAL = VISCOSITIES["artificial"].defaults()
+_SPS = VISCOSITIES["laminar_sps"].defaults()
+_FILTER_EVERY = DENSITY_FILTERS["shepard"].defaults()["every"]
 
 
 @dataclass(frozen=True)
@@ -41,12 +94,12 @@ class Scheme:
     kernel: str
     viscosity: str
     h: float
-    alpha: float = 0.0  # artificial viscosity alpha
-    beta: float = 0.0  # artificial viscosity beta
+    alpha: float = _ARTIFICIAL["alpha"]  # artificial viscosity alpha
+    beta: float = _ARTIFICIAL["beta"]  # artificial viscosity beta
     nu: float = 0.0  # kinematic viscosity (m^2/s) of the laminar model
     sps_delta: float = 0.0  # SPS filter width Delta (m), the particle spacing
-    smagorinsky: float = 0.12  # Smagorinsky constant Cs
-    blin: float = 0.0066  # C_I of the isotropic SPS part
+    smagorinsky: float = _SPS["smagorinsky"]  # Smagorinsky constant Cs
+    blin: float = _SPS["blin"]  # C_I of the isotropic SPS part
     diffusion: str = "none"
     delta: float = 0.0  # density diffusion coefficient
     c0: float = 0.0  # reference speed of sound (m/s), used by density diffusion
@@ -55,7 +108,7 @@ class Scheme:
     gamma: float = 7.0  # Tait exponent, likewise
     precision: str = "float64"  # of the pair loop: "float64" or "float32" (state stays float64)
     density_filter: str = "none"  # "none", "shepard" or "mls"
-    filter_every: int = 30  # steps between density filter passes
+    filter_every: int = _FILTER_EVERY  # steps between density filter passes
     # Wall particles integrate their own continuity equation (dynamic boundaries); False when the
     # wall model sets their density otherwise (mDBC), and the pair loop skips their gather.
     wall_continuity: bool = True
@@ -76,11 +129,11 @@ class Scheme:
 
     @property
     def kernel_id(self) -> int:
-        return KERNELS[self.kernel]
+        return KERNELS.code(self.kernel)
 
     @property
     def viscosity_id(self) -> int:
-        return VISCOSITIES[self.viscosity]
+        return VISCOSITIES.code(self.viscosity)
 
     @property
     def hydrostatic_coefficients(self):
@@ -98,7 +151,7 @@ class Scheme:
 
     @property
     def diffusion_id(self) -> int:
-        return DENSITY_DIFFUSIONS[self.diffusion]
+        return DENSITY_DIFFUSIONS.code(self.diffusion)
 
     @property
     def kernel_alpha(self) -> float:
@@ -141,7 +194,7 @@ class Scheme:
 
     @cached_property
     def _filter(self):
-        fn = shepard_density if self.density_filter == "shepard" else mls_density
+        fn = DENSITY_FILTERS[self.density_filter].data["pass"]
         return Specialised(fn, self.kernel_id, self.dim)
 
     @cached_property
@@ -150,12 +203,13 @@ class Scheme:
 
     @cached_property
     def _loop_constants(self):
-        """The pair loop's scalar arguments, in its precision."""
-        real = PRECISIONS[self.precision]
+        """The pair loop's fixed scalars, in its precision: :class:`PairConstants` less gravity."""
+        real = PRECISIONS[self.precision].data["dtype"]
         scalars = tuple(real(v) for v in (
             self.h, self.support, self.kernel_alpha, 0.01 * self.h * self.h, self.alpha, self.beta,
             self.nu, self.delta * self.h * self.c0))
-        return scalars, tuple(real(v) for v in self.hydrostatic_coefficients)
+        return (*scalars, tuple(real(v) for v in self.hydrostatic_coefficients),
+                1 if self.wall_continuity else 0)
 
     @cached_property
     def _work(self) -> dict:
@@ -206,17 +260,16 @@ class Scheme:
     def rates(self, particles, cells, p_over_rho2, sound, drho, acc, visc_max, gravity):
         """Evaluate d rho/dt (all particles) and d v/dt (fluid) into ``drho`` and ``acc``."""
         sps = self.sps_stress(particles, cells) if self.viscosity == "laminar_sps" else _NO_SPS
-        scalars, hydro = self._loop_constants
-        common = (particles.n_fluid, 1 if self.wall_continuity else 0, get_num_threads(),
-                  cells.cell, cells.ncell, cells.reach,
-                  cells.fluid_start, cells.boundary_start, *scalars, hydro)
+        grid, nthreads, fixed = cells.grid(), get_num_threads(), self._loop_constants
         volume = _NO_VOLUME[self.precision]
         if self.diffusion != "none":  # m/rho in the loop's precision, read by diffusion only
             volume = np.divide(particles.mass, particles.rho, casting="same_kind",
                                out=self._array("volume", (particles.n,), volume.dtype))
         if self.precision == "float64":
-            self._loop(particles.pos, particles.vel, particles.rho, particles.mass, volume,
-                       p_over_rho2, sound, *common, sps, gravity, drho, acc, visc_max)
+            self._loop(PairState(particles.pos, particles.vel, particles.rho, particles.mass,
+                                 volume, p_over_rho2, sound, sps, particles.n_fluid),
+                       grid, PairConstants(*fixed, gravity), PairRates(drho, acc, visc_max),
+                       nthreads)
             return
         # float32 pair loop: float32 copies in, float64 rates out; positions stay float64 (the
         # loop takes their differences before rounding).
@@ -230,7 +283,8 @@ class Scheme:
         outs = [self._array("drho32", (n,), f), self._array("acc32", (dim, n), f),
                 self._array("vmax32", (n,), f)]
         vel, rho, mass, pr2, c, sps32, g32 = ins
-        self._loop(particles.pos, vel, rho, mass, volume, pr2, c, *common, sps32, g32, *outs)
+        state = PairState(particles.pos, vel, rho, mass, volume, pr2, c, sps32, particles.n_fluid)
+        self._loop(state, grid, PairConstants(*fixed, g32), PairRates(*outs), nthreads)
         for dst, src in zip((drho, acc, visc_max), outs):
             np.copyto(dst, src)
 
@@ -290,27 +344,36 @@ def wall_continuity_rates(kernel_id, dim, lo, hi, wall_blocks, x, y, z, vx, vy, 
 
 
 @njit(**PARALLEL)
-def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, volume, p_over_rho2,
-               sound, n_fluid, wall_blocks, nthreads, cell, ncell, reach, fluid_start,
-               boundary_start, h,
-               support, kernel_alpha, eta2, visc_alpha, visc_beta, nu0, delta_h_c0,
-               hydrostatic_coef, sps, gravity, drho, acc, visc_max):
+def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, state, grid, consts, out, nthreads):
     """Fused gather loop: one pass over the neighbours of every particle, no atomics.
 
-    Writes ``drho[i]`` for every particle, ``acc[:, i]`` (gravity included) for fluid particles and
+    Reads ``state`` (:class:`PairState`), ``grid`` (:class:`pysphysics.neighbours.CellGrid`) and
+    ``consts`` (:class:`PairConstants`); writes into ``out`` (:class:`PairRates`) ``drho[i]`` for
+    every particle, ``acc[:, i]`` (gravity included) for fluid particles and
     ``visc_max[i] = max_j |v_ij . r_ij| / (r_ij^2 + eta^2)`` for the viscous time-step condition,
     for fluid particles; the walls' ``drho`` (and ``visc_max`` = 0) come from
     :func:`wall_continuity_rates`, called once per chunk.
-    ``volume`` = m/rho per particle, read only by density diffusion (else a placeholder).
-    ``wall_blocks``: 1 when wall particles gather from the fluid (their continuity equation), 0
-    when the wall model sets their density (``drho`` and ``visc_max`` of walls are then 0).
-    ``nthreads``: numba's thread count at the call (one prange item per thread).
+    ``consts.wall_blocks``: 1 when wall particles gather from the fluid (their continuity
+    equation), 0 when the wall model sets their density (``drho`` and ``visc_max`` of walls are
+    then 0). ``nthreads``: numba's thread count at the call (one prange item per thread).
     One division and one square root per pair (``pair_reciprocals``).
     """
     kernel_id = literally(kernel_id)
     viscosity_id = literally(viscosity_id)
     diffusion_id = literally(diffusion_id)
     dim = literally(dim)
+    # The groups unpacked once, here: the loop below reads plain arrays and scalars, as it did
+    # when they were 33 arguments (the same compiled body).
+    pos, vel, rho, mass = state.pos, state.vel, state.rho, state.mass
+    volume, p_over_rho2, sound, sps = state.volume, state.p_over_rho2, state.sound, state.sps
+    n_fluid = state.n_fluid
+    cell, ncell, reach = grid.cell, grid.ncell, grid.reach
+    fluid_start, boundary_start = grid.fluid_start, grid.boundary_start
+    h, support, kernel_alpha, eta2 = consts.h, consts.support, consts.kernel_alpha, consts.eta2
+    visc_alpha, visc_beta, nu0 = consts.visc_alpha, consts.visc_beta, consts.nu0
+    delta_h_c0, hydrostatic_coef = consts.delta_h_c0, consts.hydrostatic_coef
+    wall_blocks, gravity = consts.wall_blocks, consts.gravity
+    drho, acc, visc_max = out.drho, out.acc, out.visc_max
     n = rho.size
     support2 = support * support
     two_h = real(h, 2.0) * h
@@ -356,6 +419,8 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
                 ay = zero
                 az = zero
                 vmax = zero
+                # The blocks' rows of cells as two loops, not neighbours.block_row_range: this
+                # is the measured hot path, and the fluid block's rows carry the diffusion term.
                 for blk in range(2):
                     start = fluid_start if blk == 0 else boundary_start
                     # Density diffusion acts between fluid particles only (not on or from walls).
@@ -426,251 +491,13 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, pos, vel, rho, mass, 
                 acc[dim - 1, i] = az + gravity[dim - 1]
 
 
-DENSITY_FILTERS = ("none", "shepard", "mls")
-PRECISIONS = {"float64": np.float64, "float32": np.float32}
+#: The pair loop's precision (``physics.precision``); the state and the integration stay float64.
+PRECISIONS = Registry(
+    "physics.precision", "floating-point precision of the pair loop (the state and the time "
+    "integration stay float64)", "float64", [
+        Method("float64", "double precision", data={"dtype": np.float64}),
+        Method("float32", "single precision: faster; positions are differenced in float64 first, "
+               "so a tank far from the origin keeps its accuracy", data={"dtype": np.float32}),
+    ])
 _NO_SPS = np.zeros((6, 1))  # placeholder argument when the SPS term is not in the loop
-_NO_VOLUME = {name: np.zeros(1, dt) for name, dt in PRECISIONS.items()}  # m/rho, no diffusion
-
-
-@njit(**PARALLEL)
-def sps_stress_pass(kernel_id, dim, pos, vel, rho, mass, n_fluid, cell, ncell, reach, fluid_start,
-                    boundary_start, h, kernel_alpha, delta, cs, ci, out):
-    """Velocity gradient of each fluid particle, grad v_i = sum_j (m_j/rho_j) (v_j - v_i) (x)
-    grad_i W_ij (fluid and wall neighbours), then its SPS stress tau/rho^2 into ``out`` (6, n);
-    wall particles get zero stress."""
-    kernel_id = literally(kernel_id)
-    dim = literally(dim)
-    inv_h = 1.0 / h
-    nrows = (2 * reach + 1) ** (dim - 1)
-    for i in prange(n_fluid):
-        # g_ab = d u_a / d x_b as scalars (a heap array per particle would serialise the threads)
-        gxx = gxy = gxz = gyx = gyy = gyz = gzx = gzy = gzz = 0.0
-        xi = pos[0, i]
-        yi = pos[1, i]
-        zi = pos[dim - 1, i]
-        cc = cell_coords(cell[i], ncell, dim)
-        for blk in range(2):
-            start = fluid_start if blk == 0 else boundary_start
-            for row in range(nrows):
-                j0, j1 = row_range(cc, row, ncell, dim, start, reach)
-                for j in range(np.uint64(j0), np.uint64(j1)):
-                    dx = xi - pos[0, j]
-                    dz = zi - pos[dim - 1, j]
-                    r2 = dx * dx + dz * dz
-                    if dim == 3:
-                        dy = yi - pos[1, j]
-                        r2 += dy * dy
-                    f = kernel_gradient(kernel_id, np.sqrt(r2) * inv_h, kernel_alpha, h)
-                    vf = mass[j] / rho[j] * f
-                    dux = vf * (vel[0, j] - vel[0, i])
-                    duz = vf * (vel[dim - 1, j] - vel[dim - 1, i])
-                    gxx += dux * dx
-                    gxz += dux * dz
-                    gzx += duz * dx
-                    gzz += duz * dz
-                    if dim == 3:
-                        duy = vf * (vel[1, j] - vel[1, i])
-                        gxy += dux * dy
-                        gyx += duy * dx
-                        gyy += duy * dy
-                        gyz += duy * dz
-                        gzy += duz * dy
-        t = sps_stress_over_rho(gxx, gxz, gzx, gzz, gxy, gyx, gyy, gyz, gzy, dim, delta, cs, ci)
-        inv_rho = 1.0 / rho[i]
-        for k in range(6):
-            out[k, i] = t[k] * inv_rho
-    for i in range(n_fluid, rho.size):
-        for k in range(6):
-            out[k, i] = 0.0
-
-
-@njit(**PARALLEL)
-def shepard_density(kernel_id, dim, pos, rho, mass, n_fluid, cell, ncell, reach, fluid_start,
-                    boundary_start, h, kernel_alpha, out):
-    """Shepard (zeroth-order) density filter for fluid particles (Colagrossi & Landrini 2003,
-    J. Comput. Phys. 191, 448; as in SPHysics):
-
-        rho_i = sum_j m_j W_ij / sum_j (m_j / rho_j) W_ij,  j over fluid and wall particles, i included.
-    """
-    kernel_id = literally(kernel_id)
-    dim = literally(dim)
-    inv_h = 1.0 / h
-    nrows = (2 * reach + 1) ** (dim - 1)
-    for i in prange(n_fluid):
-        num = 0.0
-        den = 0.0
-        cc = cell_coords(cell[i], ncell, dim)
-        for blk in range(2):
-            start = fluid_start if blk == 0 else boundary_start
-            for row in range(nrows):
-                j0, j1 = row_range(cc, row, ncell, dim, start, reach)
-                for j in range(np.uint64(j0), np.uint64(j1)):
-                    r2 = 0.0
-                    for d in range(dim):
-                        r2 += (pos[d, i] - pos[d, j]) ** 2
-                    w = mass[j] * kernel_value(kernel_id, np.sqrt(r2) * inv_h, kernel_alpha)
-                    num += w
-                    den += w / rho[j]
-        out[i] = num / den
-
-
-@njit(**SERIAL)
-def _solve_small(a, b):
-    """Solve a x = b in place for n <= 4 by Gaussian elimination with partial pivoting; returns
-    False when a is singular (relative pivot below 1e-10)."""
-    n = b.size
-    scale = 0.0
-    for r in range(n):
-        for c in range(n):
-            scale = max(scale, abs(a[r, c]))
-    if scale == 0.0:
-        return False
-    for k in range(n):
-        piv = k
-        for r in range(k + 1, n):
-            if abs(a[r, k]) > abs(a[piv, k]):
-                piv = r
-        if abs(a[piv, k]) < 1e-10 * scale:
-            return False
-        if piv != k:
-            for c in range(n):
-                a[k, c], a[piv, c] = a[piv, c], a[k, c]
-            b[k], b[piv] = b[piv], b[k]
-        for r in range(k + 1, n):
-            fac = a[r, k] / a[k, k]
-            for c in range(k, n):
-                a[r, c] -= fac * a[k, c]
-            b[r] -= fac * b[k]
-    for k in range(n - 1, -1, -1):
-        acc = b[k]
-        for c in range(k + 1, n):
-            acc -= a[k, c] * b[c]
-        b[k] = acc / a[k, k]
-    return True
-
-
-@njit(**PARALLEL)
-def mls_density(kernel_id, dim, pos, rho, mass, n_fluid, cell, ncell, reach, fluid_start,
-                boundary_start, h, kernel_alpha, out):
-    """First-order moving-least-squares density filter (Colagrossi & Landrini 2003, J. Comput.
-    Phys. 191, 448; Dilts 1999; as in SPHysics):
-
-        rho_i = sum_j m_j W^MLS_ij,  W^MLS_ij = (beta_0 + beta . (x_i - x_j)) W_ij,
-        beta = A^-1 e_0,  A = sum_j W_ij (m_j/rho_j) [1, x_ij][1, x_ij]^T,
-
-    which reproduces a linear density field exactly (Shepard only a constant one). A particle with a
-    singular A (too few neighbours, e.g. a lone droplet) falls back to Shepard.
-    """
-    kernel_id = literally(kernel_id)
-    dim = literally(dim)
-    inv_h = 1.0 / h
-    nrows = (2 * reach + 1) ** (dim - 1)
-    m = dim + 1
-    for i in prange(n_fluid):
-        a = np.empty((m, m))
-        beta = np.empty(m)
-        vec = np.empty(m)
-        # zeroed by hand: numba's parfor pass dropped the per-particle zeroing of np.zeros
-        # here once row_range took cell coordinates (every particle's moments accumulated)
-        for r in range(m):
-            beta[r] = 0.0
-            for col in range(m):
-                a[r, col] = 0.0
-        num = 0.0
-        den = 0.0
-        cc = cell_coords(cell[i], ncell, dim)
-        for blk in range(2):
-            start = fluid_start if blk == 0 else boundary_start
-            for row in range(nrows):
-                j0, j1 = row_range(cc, row, ncell, dim, start, reach)
-                for j in range(np.uint64(j0), np.uint64(j1)):
-                    r2 = 0.0
-                    vec[0] = 1.0
-                    for d in range(dim):
-                        dd = pos[d, i] - pos[d, j]
-                        vec[d + 1] = dd
-                        r2 += dd * dd
-                    w = kernel_value(kernel_id, np.sqrt(r2) * inv_h, kernel_alpha)
-                    vw = w * mass[j] / rho[j]
-                    num += w * mass[j]
-                    den += vw
-                    for r in range(m):
-                        for col in range(m):
-                            a[r, col] += vw * vec[r] * vec[col]
-        beta[0] = 1.0
-        if not _solve_small(a, beta):
-            out[i] = num / den
-            continue
-        acc = 0.0
-        for blk in range(2):
-            start = fluid_start if blk == 0 else boundary_start
-            for row in range(nrows):
-                j0, j1 = row_range(cc, row, ncell, dim, start, reach)
-                for j in range(np.uint64(j0), np.uint64(j1)):
-                    r2 = 0.0
-                    lin = beta[0]
-                    for d in range(dim):
-                        dd = pos[d, i] - pos[d, j]
-                        lin += beta[d + 1] * dd
-                        r2 += dd * dd
-                    acc += mass[j] * lin * kernel_value(kernel_id, np.sqrt(r2) * inv_h, kernel_alpha)
-        out[i] = acc
-
-
-@njit(**GUARD)
-def step_maxima(acc, vel, rho, sound, visc_max, n_fluid):
-    """Maxima for the time step and the guards: max |a|, |v|, c over fluid, max visc_max over all,
-    and the number of particles with a non-finite acceleration, velocity or density.
-
-    Compiled without fastmath: fastmath lets LLVM assume no NaN and would delete the check.
-    """
-    dim = acc.shape[0]
-    amax = 0.0
-    vmax = 0.0
-    cmax = 0.0
-    nonfinite = 0
-    for i in range(n_fluid):
-        a2 = 0.0
-        v2 = 0.0
-        for d in range(dim):
-            a2 += acc[d, i] * acc[d, i]
-            v2 += vel[d, i] * vel[d, i]
-        if not (np.isfinite(a2) and np.isfinite(v2) and np.isfinite(rho[i])):
-            nonfinite += 1
-            continue
-        amax = max(amax, a2)
-        vmax = max(vmax, v2)
-        cmax = max(cmax, sound[i])
-    mu = 0.0
-    for i in range(visc_max.size):
-        if np.isfinite(visc_max[i]):
-            mu = max(mu, visc_max[i])
-        else:
-            nonfinite += 1
-    return np.sqrt(amax), np.sqrt(vmax), cmax, mu, nonfinite
-
-
-@njit(**PARALLEL)
-def count_neighbours(dim, pos, cell, ncell, reach, fluid_start, boundary_start, n_fluid, radius,
-                     walls_from_walls, counts):
-    """Number of particles within ``radius`` found through the cell ranges (tests the search;
-    counts the pairs a benchmark's rates evaluate). With ``walls_from_walls`` False, boundary
-    particles look only at the fluid block, as in the pair loop."""
-    dim = literally(dim)
-    r2max = radius * radius
-    nrows = (2 * reach + 1) ** (dim - 1)
-    for i in prange(pos.shape[1]):
-        k = 0
-        nblocks = 2 if (i < n_fluid or walls_from_walls) else 1
-        cc = cell_coords(cell[i], ncell, dim)
-        for blk in range(nblocks):
-            start = fluid_start if blk == 0 else boundary_start
-            for row in range(nrows):
-                j0, j1 = row_range(cc, row, ncell, dim, start, reach)
-                for j in range(j0, j1):
-                    r2 = 0.0
-                    for d in range(dim):
-                        r2 += (pos[d, i] - pos[d, j]) ** 2
-                    if r2 < r2max and j != i:
-                        k += 1
-        counts[i] = k
+_NO_VOLUME = {m.name: np.zeros(1, m.data["dtype"]) for m in PRECISIONS}  # m/rho, no diffusion

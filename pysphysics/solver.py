@@ -1,6 +1,9 @@
 """The simulation loop: sort by cell -> pair loop (rates) -> integrate -> choose dt -> guards.
 
-Observers (output writers, progress) are called after each step and only read the state.
+The loop decides what a step does and in which order; its backend (``Simulation.backend``,
+:mod:`pysphysics.backends`; the CPU's numba kernels by default) does each operation on the
+particles. Observers (output writers, progress) are called after each step and only read the
+state, made current on the host (``Backend.to_host``) before the output times.
 """
 
 from __future__ import annotations
@@ -11,9 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .eos import update_pressure_terms
-from .guards import EXIT_DIVERGED, GuardFailure
-from .scheme import step_maxima
+from .backends.cpu import CpuBackend
+from .guards import GuardFailure, dt_collapse_failure, nonfinite_failure
 
 #: Kept for callers that catch divergence by this name; every guard raises :class:`GuardFailure`.
 SimulationDiverged = GuardFailure
@@ -62,6 +64,8 @@ class Simulation:
     #: wall model that sets the wall particles' density before each rate evaluation
     #: (ModifiedDynamicBoundary); None: dynamic boundary particles (their own continuity equation)
     walls: object = None
+    #: what does the operations of a step on the particles (:class:`pysphysics.backends.Backend`)
+    backend: object = field(default_factory=CpuBackend)
     time: float = 0.0
     step_count: int = 0
     #: seconds spent so far: "sort" (cell lists), "rates" (pressure + pair loop), "pair_loop" (the
@@ -76,7 +80,8 @@ class Simulation:
         self._dt_cap = math.inf
         self.max_speed = 0.0
         self.integrator.setup(self.particles)
-        self.cells.sort(self.particles, fluid=True, boundary=True)
+        self.backend.to_device(self)
+        self.backend.sort(self, boundary=True)
         self.update_pressure()
         self._last_dt = math.inf
         self.last_good = None  # (time, step, {name: array}) before the step in progress
@@ -91,18 +96,25 @@ class Simulation:
         self.visc_max = np.zeros(n)
 
     def drop_fluid(self, indices):
-        """Remove fluid particles (escaped ones, when the case asks to drop them)."""
+        """Remove fluid particles (escaped ones, when the case asks to drop them); on the host."""
+        self.backend.to_host(self)
         self.particles.drop_fluid(indices)
         self._allocate()
         self.integrator.resize(self.particles)
-        self.cells.sort(self.particles, fluid=True, boundary=True)
+        self.backend.to_device(self)
+        self.backend.sort(self, boundary=True)
         self.update_pressure()
+
+    def to_host(self):
+        """Make the host arrays (``particles``, the rates, ``last_good``) current: call before
+        reading them between steps (see :mod:`pysphysics.backends`); nothing to do on the CPU."""
+        self.backend.to_host(self)
 
     # --- pieces the integrators call -------------------------------------------------------------
     def sort(self):
         t0 = _time.perf_counter()
         # Moving boundary particles change cells: their block is re-sorted too.
-        self.cells.sort(self.particles, fluid=True, boundary=self.motions is not None)
+        self.backend.sort(self, boundary=self.motions is not None)
         self.timings["sort"] += _time.perf_counter() - t0
 
     def move_boundaries(self, t: float):
@@ -110,23 +122,25 @@ class Simulation:
         sub-step time, so the rates at n+1/2 see the paddle where it is at n+1/2)."""
         if self.motions is not None:
             t0 = _time.perf_counter()
-            self.motions.apply(self.particles, t)
+            self.backend.apply_motions(self, t)
             self.timings["boundaries"] += _time.perf_counter() - t0
 
     def update_pressure(self):
-        update_pressure_terms(self.particles.rho, self.rho0, self.tait_b, self.gamma, self.c0,
-                              self.pressure, self.p_over_rho2, self.sound)
+        """p, p/rho^2 and c from the density (the equation of state)."""
+        self.backend.update_pressure(self)
 
     def evaluate_rates(self):
+        """The wall model's pass, the equation of state and the pair loop: ``acc``, ``drho``,
+        ``visc_max`` of the present state."""
+        backend = self.backend
         if self.walls is not None:  # timed as "boundaries", not as "rates"
             t0 = _time.perf_counter()
-            self.walls.apply(self.particles, self.cells)
+            backend.apply_walls(self)
             self.timings["boundaries"] += _time.perf_counter() - t0
         t0 = _time.perf_counter()
-        self.update_pressure()
+        backend.update_pressure(self)
         t1 = _time.perf_counter()
-        self.scheme.rates(self.particles, self.cells, self.p_over_rho2, self.sound, self.drho,
-                          self.acc, self.visc_max, self.gravity)
+        backend.pair_rates(self)
         t2 = _time.perf_counter()
         self.timings["pair_loop"] += t2 - t1
         self.timings["rates"] += t2 - t0
@@ -142,32 +156,26 @@ class Simulation:
     def stable_dt(self) -> float:
         """The CFL time step of the rates just evaluated; raises GuardFailure on non-finite rates
         or a collapsed step."""
-        amax, vmax, cmax, mu, nonfinite = step_maxima(self.acc, self.particles.vel,
-                                                      self.particles.rho, self.sound,
-                                                      self.visc_max, self.particles.n_fluid)
+        amax, vmax, cmax, mu, nonfinite = self.backend.step_maxima(self)
         if nonfinite:
+            self.backend.to_host(self)  # the diagnosis reads the state on the host
             p = self.particles
             bad = ~(np.isfinite(self.acc).all(axis=0) & np.isfinite(p.vel).all(axis=0)
                     & np.isfinite(p.rho) & np.isfinite(self.visc_max))
-            raise GuardFailure(
-                "non-finite",
-                f"non-finite acceleration, velocity or density in {nonfinite} particle(s) at "
-                f"t = {self.time:.6g} s, step {self.step_count}.", EXIT_DIVERGED, np.flatnonzero(bad))
+            raise nonfinite_failure(self, np.flatnonzero(bad))
         self.max_speed = vmax
         dt = self.control(amax, cmax, mu)
         if dt < self.control.dt_min:
+            self.backend.to_host(self)
             a2 = np.sum(self.acc[:, : self.particles.n_fluid] ** 2, axis=0)
-            raise GuardFailure(
-                "dt collapse",
-                f"the time step collapsed to {dt:.3g} s (< time.dt_min = {self.control.dt_min:g} s) "
-                f"at t = {self.time:.6g} s, step {self.step_count}: max |a| = {amax:.3g} m/s^2, "
-                f"max |v| = {vmax:.3g} m/s.", EXIT_DIVERGED, np.argsort(a2)[-10:])
+            raise dt_collapse_failure(self, dt, amax, vmax, cmax, mu, np.argsort(a2)[-10:])
         return dt
 
     # --- checkpoint and restore ------------------------------------------------------------------
     def checkpoint_state(self) -> tuple[dict, dict]:
         """``(arrays, meta)``: everything a restart needs to continue this run bit for bit (the
         particle arrays; time, step, last dt, the integrator's own state, dropped particles)."""
+        self.backend.to_host(self)
         p = self.particles
         meta = {"time": self.time, "step": self.step_count, "last_dt": self._last_dt,
                 "n_fluid": p.n_fluid, "integrator": self.integrator.name,
@@ -190,7 +198,8 @@ class Simulation:
         self._allocate()
         self.integrator.resize(p)
         self.integrator.restore(meta["integrator_state"])
-        self.cells.sort(p, fluid=True, boundary=True)
+        self.backend.to_device(self)
+        self.backend.sort(self, boundary=True)
         self.update_pressure()
         self.time, self.step_count = float(meta["time"]), int(meta["step"])
         self._last_dt = float(meta["last_dt"])
@@ -213,9 +222,9 @@ class Simulation:
         dt = self.integrator.step(self)
         if self.damping is not None:
             t1 = _time.perf_counter()
-            self.damping.apply(self.particles, dt)
+            self.backend.apply_damping(self, dt)
             self.timings["boundaries"] += _time.perf_counter() - t1
-        self.scheme.filter_density(self.particles, self.cells, self.step_count + 1)
+        self.backend.filter_density(self, self.step_count + 1)
         self._last_dt = dt
         self.time = until if dt == remaining else self.time + dt
         self.step_count += 1
@@ -226,14 +235,7 @@ class Simulation:
 
     def _snapshot(self):
         """Keep the state before the step, so a failed guard can write the last good state."""
-        arrays = self.particles.state_arrays()
-        if self.last_good is None or any(self.last_good[2][k].shape != a.shape
-                                         for k, a in arrays.items() if k in self.last_good[2]):
-            self.last_good = (self.time, self.step_count, {k: a.copy() for k, a in arrays.items()})
-            return
-        for k, a in arrays.items():
-            np.copyto(self.last_good[2][k], a)
-        self.last_good = (self.time, self.step_count, self.last_good[2])
+        self.backend.snapshot(self)
 
     def run(self, end_time: float, output_times=(), observers=(), stop=None):
         """Advance to ``end_time``; call each observer's ``on_output(sim)`` at the output times
@@ -249,6 +251,7 @@ class Simulation:
                 if stop is not None and stop():
                     return self
             if target in outputs:
+                self.backend.to_host(self)  # the observers read the state on the host
                 for ob in observers:
                     ob.on_output(self)
         return self

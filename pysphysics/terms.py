@@ -11,15 +11,47 @@ from numba import njit
 import numpy as np
 
 from .jit import INLINE, fmin, real
+from .registry import Method, Parameter, Registry
 
 NO_VISCOSITY = 0
 ARTIFICIAL_VISCOSITY = 1
 LAMINAR_VISCOSITY = 2
 LAMINAR_SPS = 3
 
-#: Readable names used in case files -> internal code used to specialise the pair loop.
-VISCOSITIES = {"none": NO_VISCOSITY, "artificial": ARTIFICIAL_VISCOSITY,
-               "laminar": LAMINAR_VISCOSITY, "laminar_sps": LAMINAR_SPS}
+#: plausible kinematic viscosity (m^2/s): from liquid metals (1e-7) to very viscous oils, honey and
+#: glycerine mixtures (water: 1e-6; 1 m^2/s is a million times water)
+PLAUSIBLE_VISCOSITY = (1e-8, 1.0)
+#: plausible artificial viscosity coefficients: usual 0.01-0.1 (alpha), 0 (beta); 1 and 2 are
+#: Monaghan's (1992) values for shocks; beyond 10 the "viscosity" is alpha h c0 / 8, over a million
+#: times water
+PLAUSIBLE_ARTIFICIAL = (None, 10.0)
+_NU0 = Parameter("kinematic_viscosity", float, 1e-6, "m^2/s",
+                 "kinematic viscosity nu0 (water at 20 C: 1e-6)",
+                 {"gt": 0.0, "plausible": PLAUSIBLE_VISCOSITY})
+
+#: The viscosity models (``physics.viscosity``): ``code`` specialises the pair loop.
+VISCOSITIES = Registry("physics.viscosity", "viscosity model", "artificial", [
+    Method("artificial", "Monaghan (1992) artificial viscosity, see [physics.artificial]",
+           code=ARTIFICIAL_VISCOSITY, table_doc='Parameters of viscosity = "artificial" '
+           "(Monaghan 1992).", parameters=(
+               Parameter("alpha", float, 0.05, "-", "linear artificial viscosity coefficient",
+                         {"ge": 0.0, "plausible": PLAUSIBLE_ARTIFICIAL}),
+               Parameter("beta", float, 0.0, "-", "quadratic artificial viscosity coefficient",
+                         {"ge": 0.0, "plausible": PLAUSIBLE_ARTIFICIAL}))),
+    Method("laminar", "laminar viscosity of Lo & Shao (2002) / Morris (1997), see "
+           "[physics.laminar]", code=LAMINAR_VISCOSITY,
+           table_doc='Parameters of viscosity = "laminar" (Lo & Shao 2002).', parameters=(_NU0,)),
+    Method("laminar_sps", "laminar viscosity plus sub-particle-scale turbulence (Dalrymple & "
+           "Rogers 2006), see [physics.laminar_sps]", code=LAMINAR_SPS,
+           table_doc='Parameters of viscosity = "laminar_sps" (Dalrymple & Rogers 2006; the SPS '
+           "filter width is the particle spacing dx).", parameters=(
+               _NU0,
+               Parameter("smagorinsky", float, 0.12, "-", "Smagorinsky constant Cs",
+                         {"gt": 0.0, "le": 1.0}),
+               Parameter("blin", float, 0.0066, "-", "constant C_I of the isotropic SPS stress",
+                         {"ge": 0.0, "le": 1.0}))),
+    Method("none", "inviscid", code=NO_VISCOSITY),
+])
 
 
 @njit(**INLINE)
@@ -115,9 +147,21 @@ NO_DIFFUSION = 0
 MOLTENI_COLAGROSSI = 1
 FOURTAKAS = 2
 
-#: Readable names used in case files -> internal code used to specialise the pair loop.
-DENSITY_DIFFUSIONS = {"none": NO_DIFFUSION, "molteni_colagrossi": MOLTENI_COLAGROSSI,
-                      "fourtakas": FOURTAKAS}
+_DELTA = Parameter("delta", float, 0.1, "-", "diffusion coefficient delta", {"ge": 0.0, "le": 1.0})
+
+#: The density diffusion terms (``physics.density_diffusion``): ``code`` specialises the pair loop.
+DENSITY_DIFFUSIONS = Registry(
+    "physics.density_diffusion", "density diffusion term in the continuity equation (smooths the "
+    "pressure noise of weakly-compressible SPH)", "fourtakas", [
+        Method("fourtakas", "Fourtakas et al. (2019) delta-SPH with the hydrostatic part removed, "
+               "see [physics.fourtakas]", code=FOURTAKAS, parameters=(_DELTA,),
+               table_doc='Parameters of density_diffusion = "fourtakas" (Fourtakas et al. 2019).'),
+        Method("molteni_colagrossi", "Molteni & Colagrossi (2009) delta-SPH, see "
+               "[physics.molteni_colagrossi]", code=MOLTENI_COLAGROSSI, parameters=(_DELTA,),
+               table_doc='Parameters of density_diffusion = "molteni_colagrossi" (Molteni & '
+               "Colagrossi 2009)."),
+        Method("none", "no diffusion", code=NO_DIFFUSION),
+    ])
 
 
 @njit(**INLINE)

@@ -7,7 +7,7 @@ from pysphysics.kernels import KERNELS, kernel_gradient, kernel_normalisation, s
 
 def gradient_factor(name, r, h, dim):
     alpha = kernel_normalisation(name, h, dim)
-    kid = KERNELS[name]
+    kid = KERNELS.code(name)
     f = np.array([kernel_gradient(kid, ri / h, alpha, h) for ri in r.ravel()]).reshape(r.shape)
     return np.where(r < support_radius(name) * h, f, 0.0)
 

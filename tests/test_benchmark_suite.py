@@ -103,12 +103,15 @@ def test_memory_per_particle(quick):
                                                        "scheme", "integrator"))
         assert parts / int(r["n"]) == pytest.approx(per)
         assert float(r["bytes_particles"]) / int(r["n"]) >= state
-        assert float(r["rss_bytes_per_particle"]) >= 0
+        # measured, and no leak of the size of the state per step: the peak resident set grows
+        # by build transients (seen up to ~6 400 B/particle at 30k in 3D), far below this
+        rss = float(r["rss_bytes_per_particle"])
+        assert np.isfinite(rss) and rss < 100_000, rss
 
 
 def test_term_variants(quick):
     rows = read(quick[0] / "suite_terms.csv")
-    names = [v for v, _ in suite.term_variants(int(rows[0]["steps"]))]
+    names = [v for v, _ in suite.term_variants(int(rows[0]["steps"])) if v in suite.QUICK_TERMS]
     assert [r["variant"] for r in rows] == names
     assert float(rows[0]["ratio_vs_baseline"]) == 1.0
     assert all(float(r["particle_steps_per_s"]) > 0 for r in rows)

@@ -13,7 +13,7 @@ def lattice(dim, dx, extent):
     return np.stack([g.ravel() for g in grid], axis=1)
 
 
-@pytest.mark.parametrize("name", sorted(KERNELS))
+@pytest.mark.parametrize("name", KERNELS.names)
 @pytest.mark.parametrize("dim", [2, 3])
 def test_kernel_integrates_to_one(name, dim):
     h, dx = 1.0, 0.1 if dim == 2 else 0.2
@@ -21,17 +21,17 @@ def test_kernel_integrates_to_one(name, dim):
     pts = lattice(dim, dx, int(1.1 * radius * h / dx))
     q = np.linalg.norm(pts, axis=1) / h
     alpha = kernel_normalisation(name, h, dim)
-    w = np.array([kernel_value(KERNELS[name], qi, alpha) for qi in q])
+    w = np.array([kernel_value(KERNELS.code(name), qi, alpha) for qi in q])
     assert np.all(w >= 0)
     assert np.all(w[q >= radius] == 0) and np.all(w[q < 0.99 * radius] > 0)
     assert abs(w.sum() * dx**dim - 1.0) < 2e-3
 
 
-@pytest.mark.parametrize("name", sorted(KERNELS))
+@pytest.mark.parametrize("name", KERNELS.names)
 @pytest.mark.parametrize("dim", [2, 3])
 def test_summed_gradient_vanishes_and_matches_derivative(name, dim):
     h, dx = 1.0, 0.25
-    kid = KERNELS[name]
+    kid = KERNELS.code(name)
     alpha = kernel_normalisation(name, h, dim)
     # Off-lattice centre: the sum of grad W over a full symmetric neighbourhood is zero only by
     # symmetry, so test both the symmetric sum and a pointwise derivative check.

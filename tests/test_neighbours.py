@@ -7,9 +7,9 @@ import pytest
 from pysphysics.eos import tait_b, update_pressure_terms
 from pysphysics.jit import Specialised
 from pysphysics.kernels import support_radius
-from pysphysics.neighbours import CellList
+from pysphysics.neighbours import CellList, count_neighbours
 from pysphysics.particles import ParticleSet
-from pysphysics.scheme import Scheme, count_neighbours
+from pysphysics.scheme import Scheme
 
 import naive
 
@@ -87,7 +87,9 @@ def test_pair_loop_equals_naive_rates(dim, kernel, diffusion):
     assert np.all(vmax[ps.n_fluid:] == 0.0)
 
 
-@pytest.mark.parametrize("dim", [2, 3])
+# 2D only: the laminar term's 3D branch is compiled into, and compared by, the SPS test's 3D
+# case (laminar_sps sums the laminar term too), which saves a specialisation's compile.
+@pytest.mark.parametrize("dim", [2])
 def test_laminar_viscosity_equals_naive(dim):
     ps = random_set(dim, 250, 80, seed=20 + dim)
     h = 0.07 if dim == 2 else 0.1
@@ -161,7 +163,7 @@ def test_shepard_filter_equals_naive_and_keeps_a_uniform_density():
     assert s.filter_density(ps, cells, step=1)
     alpha = kernel_normalisation("wendland_c2", h, dim)
     r = np.sqrt(np.sum((ps.pos[:, :, None] - ps.pos[:, None, :]) ** 2, axis=0))
-    w = np.vectorize(lambda q: kernel_value(KERNELS["wendland_c2"], q, alpha))(r / h) * ps.mass[None, :]
+    w = np.vectorize(lambda q: kernel_value(KERNELS.code("wendland_c2"), q, alpha))(r / h) * ps.mass[None, :]
     ref = (w.sum(axis=1) / (w / before[None, :]).sum(axis=1))[: ps.n_fluid]
     np.testing.assert_allclose(ps.rho[: ps.n_fluid], ref, rtol=1e-12)
     np.testing.assert_array_equal(ps.rho[ps.n_fluid:], before[ps.n_fluid:])  # walls untouched

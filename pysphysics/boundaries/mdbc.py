@@ -34,10 +34,10 @@ from __future__ import annotations
 import numpy as np
 from numba import get_num_threads, literally, njit, prange
 
-from ..jit import INLINE, PARALLEL, Specialised
+from ..jit import CHUNK, INLINE, PARALLEL, Specialised
 from ..kernels import kernel_value
+from ..linalg import solve_small
 from ..neighbours import _cell_of, cell_coords, row_range
-from ..scheme import CHUNK, _solve_small  # the pair loop's chunk; the MLS filter's solver
 
 #: Below this kernel sum sum_j V_j W_gj at the ghost (1 for a ghost deep in the fluid, about 0.5 on
 #: a flat wall's surface), the linear fit is replaced by the Shepard value.
@@ -96,7 +96,14 @@ def ghost_points(boundary, tank_lower, tank_upper, solids=None, support=np.inf) 
 def _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ncell, reach, origin,
                          inv_cell, fluid_start, inv_h, kernel_alpha, rho0, min_kernel_sum, a, v):
     """The mDBC density of wall particle ``b`` (see :func:`mdbc_wall_density`); ``a`` and ``v``
-    are (dim + 1)^2 and dim + 1 work arrays, overwritten."""
+    are (dim + 1)^2 and dim + 1 work arrays, overwritten.
+
+    The moments are summed here, not shared with the MLS filter's
+    (:func:`pysphysics.filters.mls_density`): this fit sums x_j - x_g in units of h over the
+    fluid block into scalars, one triangle, mirrored; the filter sums x_i - x_j in metres over
+    both blocks into every entry. A shared accumulation would change one of them's rounding.
+    Only the solve (:func:`pysphysics.linalg.solve_small`) is shared.
+    """
     nrows = (2 * reach + 1) ** (dim - 1)
     k = pid[b]
     gx = ghost[0, k]
@@ -171,7 +178,7 @@ def _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ncell, r
         for r in range(m):
             for c in range(r):
                 a[r, c] = a[c, r]
-        if _solve_small(a, v):
+        if solve_small(a, v):
             # v = (rho_g, h grad rho_g); evaluate the fit at the wall particle
             value = (v[0] + v[1] * (pos[0, b] - gx) * inv_h
                      + v[m - 1] * (pos[dim - 1, b] - gz) * inv_h)

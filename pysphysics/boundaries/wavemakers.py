@@ -13,7 +13,16 @@ from pathlib import Path
 
 from ..waves import (flap_angle_amplitude, second_order_paddle, stroke_for_height,
                      transfer_function, wavenumber)
+from ..registry import Method, Registry
 from .motion import Flap, Piston, RegularSignal, TabulatedSignal
+
+#: The paddles (``wavemaker.paddle``). ``data["file_unit"]``: what one unit of a motion file's
+#: value column is (m of displacement for a piston, degrees of rotation for a flap, in rad).
+PADDLES = Registry("wavemaker.paddle", "kind of wavemaker", "piston", [
+    Method("piston", "a vertical plate translating along x", data={"file_unit": 1.0}),
+    Method("flap", "a plate rotating about a hinge at or below the bed (hinge_depth)",
+           data={"file_unit": math.pi / 180.0}),
+])
 
 
 def wavemaker(case) -> tuple[object, dict]:
@@ -25,7 +34,7 @@ def wavemaker(case) -> tuple[object, dict]:
         path = Path(wm.file).expanduser()
         if not path.is_absolute() and case.source:
             path = Path(case.source).parent / path
-        signal = TabulatedSignal.read(path, 1.0 if wm.paddle == "piston" else math.pi / 180.0)
+        signal = TabulatedSignal.read(path, PADDLES[wm.paddle].data["file_unit"])
     else:
         k = float(wavenumber(wm.period, depth, g))
         kh = k * depth

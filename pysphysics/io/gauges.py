@@ -131,6 +131,7 @@ class GaugeRecorder:
     def sample(self, sim):
         from ..interpolation import Interpolator
 
+        sim.to_host()  # a device backend's state, copied back to the host arrays read here
         p = sim.particles
         nf = p.n_fluid
         pos = p.pos[:, :nf]
@@ -144,6 +145,7 @@ class GaugeRecorder:
             self._surface.write(t + "," + ",".join(f"{v:.7g}" for v in z) + "\n")
         if self._probes is not None:
             sim.update_pressure()
+            sim.to_host()
             fields = np.vstack([p.vel[:, :nf], sim.pressure[None, :nf]])
             vals = np.asarray(interp.interpolate(self.probe_points, fields))  # (dim + 1, m)
             self._probes.write(t + "," + ",".join(f"{v:.7g}" for v in vals.T.ravel()) + "\n")

@@ -15,6 +15,8 @@ import re
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator
 
+from ..registry import Registry
+
 #: TOML integers are 64-bit (the parser accepts more; the loader does not)
 INT64_MIN, INT64_MAX = -(2**63), 2**63 - 1
 
@@ -318,6 +320,23 @@ def key(name: str, type_: Any, default: Any, unit: str | None = None, doc: str =
     if choices is not None and not isinstance(choices, dict):
         choices = {c: "" for c in choices}
     return Key(name, type_, default, unit, doc, choices=choices, **constraints)
+
+
+def method_key(registry: Registry) -> Key:
+    """The key that selects a method of ``registry`` (``physics.kernel``): its name is the last part
+    of the registry's key, its choices the registry's methods with their summaries."""
+    return key(registry.key.rsplit(".", 1)[-1], str, registry.default, doc=registry.doc,
+               choices=registry.choices())
+
+
+def method_tables(registry: Registry) -> list[Section]:
+    """The parameter tables of ``registry``'s methods (``[physics.artificial]``), each used only
+    when its method is selected; the keys, defaults, units and bounds are the methods' own."""
+    return [section(m.name, m.table_doc,
+                    *(key(p.name, p.type, p.default, p.unit, p.doc, **p.bounds)
+                      for p in m.parameters),
+                    when=(registry.key, m.name))
+            for m in registry if m.parameters]
 
 
 Rule = Callable[[Any], None]

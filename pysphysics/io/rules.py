@@ -14,7 +14,7 @@ import math
 import os
 
 from ..derived import min_wall_layers
-from ..kernel_support import SUPPORT_RADIUS
+from ..kernels import support_radius
 from .keys import format_number
 
 #: a water dimension must span at least this many particle spacings
@@ -127,8 +127,8 @@ def rule_wall_layers(v) -> None:
     if layers < need:
         v.fail(f"walls thinner than the kernel support: {v.ref('boundaries.layers')} with "
                f"{v.ref('resolution.dx')} gives walls {format_number(layers * dx)} m thick, less than the kernel "
-               f"support {SUPPORT_RADIUS.get(kernel, 2.0):g}h = "
-               f"{format_number(SUPPORT_RADIUS.get(kernel, 2.0) * hf * dx)} m of {v.ref('physics.kernel')} "
+               f"support {support_radius(kernel):g}h = "
+               f"{format_number(support_radius(kernel) * hf * dx)} m of {v.ref('physics.kernel')} "
                f"with {v.ref('resolution.h_factor')}; use at least "
                f"{need} layers, or 0 to choose automatically", "boundaries.layers",
                "resolution.dx", "resolution.h_factor", "physics.kernel")
@@ -456,12 +456,6 @@ RHO0 = (1.0, 1e5)
 GAMMA = (1.0, 10.0)
 #: from small moons (0.1 m/s^2; the Moon: 1.62) to a 100 g geotechnical centrifuge (Earth: 9.81)
 GRAVITY = (0.1, 1000.0)
-#: kinematic viscosity from liquid metals (1e-7 m^2/s) to very viscous oils, honey and glycerine
-#: mixtures (water: 1e-6; 1 m^2/s is a million times water)
-VISCOSITY = (1e-8, 1.0)
-#: artificial viscosity coefficients: usual 0.01-0.1 (alpha), 0 (beta); 1 and 2 are Monaghan's
-#: (1992) values for shocks; beyond 10 the "viscosity" is alpha h c0 / 8, over a million times water
-ARTIFICIAL = (None, 10.0)
 #: wave period: 0.1 s (a 1.6 cm deep-water wave, where surface tension starts to matter) to 1000 s
 #: (a tsunami-like long wave)
 PERIOD = (0.1, 1000.0)

@@ -26,9 +26,16 @@ from __future__ import annotations
 from typing import Iterator
 
 from . import keys as _keys
-from .keys import FloatVector, Key, Section, assemble, key, section
-from .rules import (ARTIFICIAL, EXTENT, GAMMA, GRAVITY, LENGTH, MAX_PARTICLE_STEPS, PERIOD, RHO0,
-                    VISCOSITY, rule_dambreak_fits, rule_dambreak_obstacles,
+from ..boundaries.models import BOUNDARY_MODELS
+from ..boundaries.wavemakers import PADDLES
+from ..filters import DENSITY_FILTERS
+from ..integrators import INTEGRATORS
+from ..kernels import KERNELS
+from ..scheme import PRECISIONS
+from ..terms import DENSITY_DIFFUSIONS, VISCOSITIES
+from .keys import FloatVector, Key, Section, assemble, key, method_key, method_tables, section
+from .rules import (EXTENT, GAMMA, GRAVITY, LENGTH, MAX_PARTICLE_STEPS, PERIOD, RHO0,
+                    rule_dambreak_fits, rule_dambreak_obstacles,
                     rule_dambreak_resolution, rule_dambreak_size, rule_gauges,
                     rule_output_interval, rule_still_water_fits, rule_still_water_resolution,
                     rule_still_water_size, rule_wall_layers, rule_wall_model, rule_wavemaker,
@@ -109,9 +116,7 @@ SCHEMA = section(
     ),
     section(
         "wavemaker", "The paddle at x = 0 of generator \"wavetank\" and its motion.",
-        key("paddle", str, "piston", doc="kind of wavemaker",
-            choices={"piston": "a vertical plate translating along x",
-                     "flap": "a plate rotating about a hinge at or below the bed (hinge_depth)"}),
+        method_key(PADDLES),
         key("motion", str, "regular", doc="what drives the paddle",
             choices={"regular": "regular waves of period T, from a stroke or a target wave height "
                                 "(linear wavemaker theory, Biesel & Suquet 1951)",
@@ -153,104 +158,27 @@ SCHEMA = section(
     ),
     section(
         "physics", "SPH kernel, viscosity and density diffusion.",
-        key("kernel", str, "wendland_c2", doc="smoothing kernel",
-            choices={"wendland_c2": "Wendland (1995) C2 kernel, support 2h",
-                     "cubic_spline": "Monaghan & Lattanzio (1985) cubic B-spline, support 2h",
-                     "quintic_spline": "Morris et al. (1997) quintic spline, support 3h (wider, "
-                                       "~2.2x the neighbours)"}),
-        key("viscosity", str, "artificial", doc="viscosity model",
-            choices={"artificial": "Monaghan (1992) artificial viscosity, see [physics.artificial]",
-                     "laminar": "laminar viscosity of Lo & Shao (2002) / Morris (1997), see "
-                                "[physics.laminar]",
-                     "laminar_sps": "laminar viscosity plus sub-particle-scale turbulence "
-                                    "(Dalrymple & Rogers 2006), see [physics.laminar_sps]",
-                     "none": "inviscid"}),
-        section(
-            "laminar_sps", "Parameters of viscosity = \"laminar_sps\" (Dalrymple & Rogers 2006; "
-            "the SPS filter width is the particle spacing dx).",
-            key("kinematic_viscosity", float, 1e-6, "m^2/s", "kinematic viscosity nu0 "
-                "(water at 20 C: 1e-6)", gt=0.0, plausible=VISCOSITY),
-            key("smagorinsky", float, 0.12, "-", doc="Smagorinsky constant Cs", gt=0.0, le=1.0),
-            key("blin", float, 0.0066, "-", doc="constant C_I of the isotropic SPS stress", ge=0.0,
-                le=1.0),
-            when=("physics.viscosity", "laminar_sps"),
-        ),
-        section(
-            "laminar", "Parameters of viscosity = \"laminar\" (Lo & Shao 2002).",
-            key("kinematic_viscosity", float, 1e-6, "m^2/s", "kinematic viscosity nu0 "
-                "(water at 20 C: 1e-6)", gt=0.0, plausible=VISCOSITY),
-            when=("physics.viscosity", "laminar"),
-        ),
-        section(
-            "artificial", "Parameters of viscosity = \"artificial\" (Monaghan 1992).",
-            key("alpha", float, 0.05, "-", doc="linear artificial viscosity coefficient", ge=0.0, plausible=ARTIFICIAL),
-            key("beta", float, 0.0, "-", doc="quadratic artificial viscosity coefficient", ge=0.0, plausible=ARTIFICIAL),
-            when=("physics.viscosity", "artificial"),
-        ),
-        key("precision", str, "float64", doc="floating-point precision of the pair loop (the "
-            "state and the time integration stay float64)",
-            choices={"float64": "double precision",
-                     "float32": "single precision: faster; positions are differenced in float64 "
-                                "first, so a tank far from the origin keeps its accuracy"}),
-        key("density_filter", str, "none", doc="density re-initialisation every few steps "
-            "(SPHysics), an alternative or complement to density diffusion",
-            choices={"none": "no filter",
-                     "shepard": "Shepard (zeroth-order) filter, see [physics.shepard]",
-                     "mls": "moving-least-squares (first-order) filter, see [physics.mls]"}),
-        section(
-            "shepard", "Parameters of density_filter = \"shepard\".",
-            key("every", int, 30, doc="steps between filter passes", ge=1),
-            when=("physics.density_filter", "shepard"),
-        ),
-        section(
-            "mls", "Parameters of density_filter = \"mls\" (Colagrossi & Landrini 2003).",
-            key("every", int, 30, doc="steps between filter passes", ge=1),
-            when=("physics.density_filter", "mls"),
-        ),
-        key("density_diffusion", str, "fourtakas", doc="density diffusion term in the continuity "
-            "equation (smooths the pressure noise of weakly-compressible SPH)",
-            choices={"fourtakas": "Fourtakas et al. (2019) delta-SPH with the hydrostatic part "
-                                  "removed, see [physics.fourtakas]",
-                     "molteni_colagrossi": "Molteni & Colagrossi (2009) delta-SPH, see "
-                                           "[physics.molteni_colagrossi]",
-                     "none": "no diffusion"}),
-        section(
-            "fourtakas", "Parameters of density_diffusion = \"fourtakas\" (Fourtakas et al. 2019).",
-            key("delta", float, 0.1, "-", doc="diffusion coefficient delta", ge=0.0, le=1.0),
-            when=("physics.density_diffusion", "fourtakas"),
-        ),
-        section(
-            "molteni_colagrossi", "Parameters of density_diffusion = \"molteni_colagrossi\" "
-            "(Molteni & Colagrossi 2009).",
-            key("delta", float, 0.1, "-", doc="diffusion coefficient delta", ge=0.0, le=1.0),
-            when=("physics.density_diffusion", "molteni_colagrossi"),
-        ),
+        method_key(KERNELS),
+        method_key(VISCOSITIES),
+        *method_tables(VISCOSITIES),
+        method_key(PRECISIONS),
+        method_key(DENSITY_FILTERS),
+        *method_tables(DENSITY_FILTERS),
+        method_key(DENSITY_DIFFUSIONS),
+        *method_tables(DENSITY_DIFFUSIONS),
     ),
     section(
         "time", "Time integration with a variable time step.",
-        key("integrator", str, "symplectic", doc="time integration scheme",
-            choices={"symplectic": "symplectic position-Verlet (Leimkuhler 1996), 2nd order",
-                     "leapfrog": "kick-drift-kick leapfrog, 2nd order, 1 rate evaluation per step "
-                     "(about twice as fast as symplectic)",
-                     "verlet": "Verlet with periodic Euler steps, see [time.verlet]",
-                     "predictor_corrector": "predictor-corrector of SPHysics (Monaghan 1989)"}),
+        method_key(INTEGRATORS),
         key("cfl", float, 0.2, "-", doc="Courant number of the variable time step (0.1-0.3 is usual; "
             "values past the scheme's stability limit are allowed, and the guards stop the run "
             "when it blows up)", gt=0.0, le=10.0),
         key("dt_min", float, 1e-8, "s", "a time step below this is a collapse and stops the run", gt=0.0),
-        section(
-            "verlet", "Parameters of integrator = \"verlet\".",
-            key("euler_every", int, 40, doc="steps between the Euler steps of the Verlet scheme", ge=1),
-            when=("time.integrator", "verlet"),
-        ),
+        *method_tables(INTEGRATORS),
     ),
     section(
         "boundaries", "Solid walls.",
-        key("model", str, "dynamic", doc="wall model",
-            choices={"dynamic": "dynamic boundary particles (Crespo et al. 2007)",
-                     "mdbc": "modified dynamic boundary conditions (English et al. 2022): wall "
-                             "density from a linear fit of the fluid at each wall particle's "
-                             "mirror point; static box walls (dambreak, still_water)"}),
+        method_key(BOUNDARY_MODELS),
         key("layers", int, 0, doc="wall particle layers; 0 = auto, enough to cover the kernel support",
             ge=0),
         rules=[rule_wall_layers, rule_wall_model],

@@ -1,0 +1,105 @@
+"""The CPU backend: the solver's numba kernels, on the host's cores, working on the host arrays.
+
+Each operation is the call the step loop made before the seam, with the same function, the same
+arguments and in the same order, so every result is bit for bit what it was. The kernels stay
+where their physics is (the integrators' updates in :mod:`pysphysics.integrators`, the guards'
+classification in :mod:`pysphysics.guards`, the equation of state in :mod:`pysphysics.eos`, the
+reductions in :mod:`pysphysics.reductions`, the pair loop and filters behind
+:class:`pysphysics.scheme.Scheme`, the cell sort in :mod:`pysphysics.neighbours`, the boundary
+passes in :mod:`pysphysics.boundaries`): this module is the only caller of them in the step loop,
+and it holds its own references to the module-level kernels, taken when it is imported.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..eos import update_pressure_terms
+from ..guards import classify_particles
+from ..integrators import (
+    _update_boundary_density,
+    leapfrog_correct,
+    leapfrog_predict,
+    predictor_corrector_final,
+    symplectic_corrector,
+    symplectic_predictor,
+    verlet_update,
+)
+from ..reductions import step_maxima
+from . import Backend, IntegrationKernels
+
+KERNELS = IntegrationKernels(
+    symplectic_predictor=symplectic_predictor,
+    symplectic_corrector=symplectic_corrector,
+    predictor_corrector_final=predictor_corrector_final,
+    leapfrog_predict=leapfrog_predict,
+    leapfrog_correct=leapfrog_correct,
+    verlet_update=verlet_update,
+    update_boundary_density=_update_boundary_density,
+)
+
+
+class CpuBackend(Backend):
+    """numba on the host (see the module docstring). Holds no state: the arrays are the host's."""
+
+    name = "cpu"
+    integrate = KERNELS
+
+    def __repr__(self) -> str:
+        return "CpuBackend()"
+
+    # --- where the state lives: on the host already ----------------------------------------------
+    def to_device(self, sim) -> None:
+        pass
+
+    def to_host(self, sim) -> None:
+        pass
+
+    def copy(self, dst, src) -> None:
+        np.copyto(dst, src)
+
+    # --- the operations of a step -----------------------------------------------------------------
+    def snapshot(self, sim) -> None:
+        arrays = sim.particles.state_arrays()
+        good = sim.last_good
+        if good is None or any(good[2][k].shape != a.shape
+                               for k, a in arrays.items() if k in good[2]):
+            sim.last_good = (sim.time, sim.step_count, {k: a.copy() for k, a in arrays.items()})
+            return
+        for k, a in arrays.items():
+            np.copyto(good[2][k], a)
+        sim.last_good = (sim.time, sim.step_count, good[2])
+
+    def sort(self, sim, boundary: bool) -> None:
+        sim.cells.sort(sim.particles, fluid=True, boundary=boundary)
+
+    def apply_walls(self, sim) -> None:
+        sim.walls.apply(sim.particles, sim.cells)
+
+    def update_pressure(self, sim) -> None:
+        update_pressure_terms(sim.particles.rho, sim.rho0, sim.tait_b, sim.gamma, sim.c0,
+                              sim.pressure, sim.p_over_rho2, sim.sound)
+
+    def pair_rates(self, sim) -> None:
+        sim.scheme.rates(sim.particles, sim.cells, sim.p_over_rho2, sim.sound, sim.drho, sim.acc,
+                         sim.visc_max, sim.gravity)
+
+    def step_maxima(self, sim) -> tuple:
+        p = sim.particles
+        return step_maxima(sim.acc, p.vel, p.rho, sim.sound, sim.visc_max, p.n_fluid)
+
+    def apply_motions(self, sim, t: float) -> None:
+        sim.motions.apply(sim.particles, t)
+
+    def apply_damping(self, sim, dt: float) -> None:
+        sim.damping.apply(sim.particles, dt)
+
+    def filter_density(self, sim, step: int) -> bool:
+        return sim.scheme.filter_density(sim.particles, sim.cells, step)
+
+    def classify(self, sim, guards) -> tuple:
+        p, b = sim.particles, guards.bounds
+        return classify_particles(
+            p.pos, p.rho, p.n_fluid, b.domain_lower, b.domain_upper, b.wall_lower, b.wall_upper,
+            b.wall_top, b.tolerance, guards.rho_lo, guards.rho_hi, b.floor_x, b.floor_z,
+            guards._face, b.solids, guards._flags)
