@@ -13,6 +13,13 @@ viscosity, density diffusion, filter, integrator, wall model and precision in tu
 
 ``--only SUBSTRING`` runs the variants whose name contains it; ``--threads N`` (default 1: a
 parallel reduction's order, and so its rounding, may depend on the threads).
+
+Record and compare in the same numba cache state: a parallel function loaded from numba's disk
+cache can round differently from the same function freshly compiled (seen here on the pair loop:
+a warm second run of the dam break took 138 steps instead of 139, at HEAD as after a change). So
+run both with an empty ``NUMBA_CACHE_DIR`` and the full variant list in its order (each
+specialisation is then compiled fresh on its first variant and loaded by the later ones, the same
+way both times), or both on a fully warm cache.
 """
 
 from __future__ import annotations

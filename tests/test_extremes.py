@@ -1,5 +1,7 @@
-"""Stability at the extremes: every run either stays stable or stops with a clean guarded exit
-(exit code 3 or 4 and a message), never a traceback, a hang or NaN output."""
+"""Stability at the extremes: each run has one right outcome, measured and pinned here -- it stays
+stable (exit 0), or it stops with a clean guarded exit (exit 3 and the guard's message) -- and
+never a traceback, a hang or NaN output. (An earlier form accepted any of 0, 3 and 4, so it could
+not fail on a run that should have stayed stable.)"""
 
 import numpy as np
 import pytest
@@ -18,11 +20,11 @@ def run(repo, tmp_path, *sets, end="0.5"):
     return main(args)
 
 
-def assert_clean(rc, tmp_path, capsys):
+def assert_clean(rc, tmp_path, capsys, expected=0):
     err = capsys.readouterr().err
     print(f"exit code {rc}: {err.strip().splitlines()[-1] if err.strip() else ''}")
     assert "Traceback" not in err
-    assert rc in (0, 3, 4), err
+    assert rc == expected, err
     if rc:
         assert "guard" in err and "Likely causes" in err
         assert (tmp_path / "failure_last_good.vtu").is_file()
@@ -32,16 +34,15 @@ def assert_clean(rc, tmp_path, capsys):
     return rc
 
 
-@pytest.mark.parametrize("cfl", ["0.05", "0.4", "1.0", "3.0"])
-def test_cfl_range(repo, tmp_path, capsys, cfl):
-    rc = assert_clean(run(repo, tmp_path, f"time.cfl={cfl}"), tmp_path, capsys)
-    if float(cfl) <= 0.4:
-        assert rc == 0
+# CFL 1 is past the usual 0.1-0.3 and still runs this coarse dam break; 3 blows up at step 11
+@pytest.mark.parametrize("cfl, expected", [("0.05", 0), ("0.4", 0), ("1.0", 0), ("3.0", 3)])
+def test_cfl_range(repo, tmp_path, capsys, cfl, expected):
+    assert_clean(run(repo, tmp_path, f"time.cfl={cfl}"), tmp_path, capsys, expected)
 
 
 @pytest.mark.parametrize("coef", ["5", "40"])
 def test_speed_of_sound_range(repo, tmp_path, capsys, coef):
-    assert assert_clean(run(repo, tmp_path, f"fluid.c0_coefficient={coef}"), tmp_path, capsys) in (0, 3)
+    assert_clean(run(repo, tmp_path, f"fluid.c0_coefficient={coef}"), tmp_path, capsys)
 
 
 def test_inviscid(repo, tmp_path, capsys):
@@ -53,7 +54,7 @@ def test_very_coarse_column(repo, tmp_path, capsys):
     rc = main(["run", str(repo / "cases" / "dambreak_2d.toml"), "--out", str(tmp_path),
                "--end-time", "0.5", "--set", "resolution.dx=0.4", "--set", "output.interval=0.05",
                "--set", "dambreak.column_width=2.0"])
-    assert assert_clean(rc, tmp_path, capsys) == 0
+    assert_clean(rc, tmp_path, capsys)
 
 
 def test_violent_column_ten_times_taller(repo, tmp_path, capsys):
