@@ -32,6 +32,8 @@ from typing import Callable
 
 import numpy as np
 
+from .derived import smoothing_length
+
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
@@ -65,7 +67,7 @@ def hydrostatic_fit(frame, case) -> dict:
     lattice), ``p_ref`` = rho0 g H and ``n`` (particles fitted).
     """
     dx, dim = case.resolution.dx, case.case.dimensions
-    h = case.resolution.h_factor * dx
+    h = smoothing_length(case)
     sw = case.still_water
     H = _lattice(sw.water_depth, dx)
     pts = np.asarray(frame.points, dtype=float)

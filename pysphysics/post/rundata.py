@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pysphysics.derived import smoothing_length
 from pysphysics.post.results import Frame, ResultsError, read_frame, series_index
 
 __all__ = ["Run", "FrameState", "open_run", "UNITS", "unit_of", "NOT_FIELDS"]
@@ -115,7 +116,7 @@ def open_run(run_dir: str | os.PathLike) -> Run:
     index = series_index(p)
     dx = float(case.resolution.dx)
     return Run(path=p, case=case, name=str(case.case.name), dim=int(case.case.dimensions),
-               kernel=str(case.physics.kernel), dx=dx, h=float(case.resolution.h_factor) * dx,
+               kernel=str(case.physics.kernel), dx=dx, h=float(smoothing_length(case)),
                rho0=float(case.fluid.rho0), gravity=float(case.fluid.gravity), index=index)
 
 

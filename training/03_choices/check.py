@@ -58,6 +58,7 @@ def settings(case) -> dict:
 
 
 def measure(run):
+    from pysphysics.derived import smoothing_length
     from pysphysics.post.results import series_index
     from pysphysics.study import hydrostatic_fit
 
@@ -75,7 +76,7 @@ def measure(run):
     speed = float(np.linalg.norm(np.asarray(frame["Velocity"])[fluid], axis=1).max())
     g, rho0 = case.fluid.gravity, case.fluid.rho0
     # the water next to the bed (below 2h, away from the side walls): its mean pressure deviation
-    h = case.resolution.h_factor * case.resolution.dx
+    h = smoothing_length(case)
     x, z = np.asarray(frame.points)[fluid, 0], np.asarray(frame.points)[fluid, 2]
     p = np.asarray(frame["Pressure"], dtype=float)[fluid]
     near = (z < 2 * h) & (x > 2 * h) & (x < case.still_water.tank_length - 2 * h)
