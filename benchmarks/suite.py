@@ -97,7 +97,7 @@ QUICK_TERMS = ["baseline (default case)", "time.integrator=leapfrog", "time.inte
                "physics.precision=float32", "boundaries.model=mdbc"]
 QUICK = dict(sizes_2d=[2_000, 8_000], sizes_3d=[10_000], threads=[1], precisions=["float64"],
              steps=2, warmup=2, terms_size=2_000, terms_steps=2, terms_rounds=1, startup=False,
-             terms=QUICK_TERMS)
+             term_variants=QUICK_TERMS)
 
 COLUMNS = [
     "case", "dim", "dx", "n", "n_fluid", "precision", "threads", "steps", "evaluations_per_step",
@@ -375,8 +375,8 @@ def term_rows(opts) -> list[dict]:
     dx, _ = dx_for(path, base, 2, opts["terms_size"])
     steps, rounds = opts["terms_steps"], max(opts["terms_rounds"], opts["repeat"])
     variants = term_variants(steps)
-    if opts.get("terms"):
-        variants = [v for v in variants if v[0] in opts["terms"]]
+    if opts.get("term_variants"):
+        variants = [v for v in variants if v[0] in opts["term_variants"]]
     setups = [prepare(path, base + ov + [f"resolution.dx={dx}"], max(2, steps))
               for _, ov in variants]
     times = [[] for _ in variants]
