@@ -19,8 +19,8 @@ import suite  # noqa: E402
 
 def repo_files():
     """Files of the repository outside the numba/pytest/hypothesis caches and the run folders (the
-    other worker and other jobs
-    write there), plus whatever is in runs/benchmarks (the suite's default output folder)."""
+    other test worker and other jobs write there), plus whatever is in runs/benchmarks (the
+    suite's default output folder)."""
     skip = {"__pycache__", ".pytest_cache", ".hypothesis", "runs"}
     files = {p for p in REPO.rglob("*")
              if p.is_file() and not skip & set(p.relative_to(REPO).parts)}
