@@ -208,7 +208,7 @@ def estimate_particles(dx: float, layers: int, tank: tuple[float, ...],
     return fluid, outer - math.prod(nt)
 
 
-def _count_text(n: float | int) -> str:
+def count_text(n: float | int) -> str:
     """7432 -> '7,432'; 12345678901234 -> '1.2e+13'; inf -> 'more than 1e+308'."""
     if n == math.inf:
         return "more than 1e+308"
@@ -219,7 +219,7 @@ def _count_text(n: float | int) -> str:
     return f"{10 ** (lg - e):.2g}e+{e:02d}"
 
 
-def _bytes_text(b: float | int) -> str:
+def bytes_text(b: float | int) -> str:
     """Bytes as '3.2 MiB', '1.5 TiB', '8.7e+12 EiB'."""
     if b == math.inf:
         return "more than 1e+308 bytes"
@@ -227,7 +227,7 @@ def _bytes_text(b: float | int) -> str:
                        ("MiB", 2**20), ("KiB", 2**10)):
         if b >= size:
             q = b // size
-            return f"{_count_text(q)} {unit}" if q >= 10**9 else f"{b / size:.3g} {unit}"
+            return f"{count_text(q)} {unit}" if q >= 10**9 else f"{b / size:.3g} {unit}"
     return f"{int(b)} bytes"
 
 
@@ -263,12 +263,12 @@ def _check_size(v, tank_paths: list[str], water_paths: list[str], what: str) -> 
     keys = ("resolution.dx", "resolution.h_factor", "boundaries.layers", "case.dimensions",
             *tank_paths, *water_paths)
     about = "" if total == math.inf else "about "
-    counts = (f"{about}{_count_text(total)} particles ({_count_text(fluid)} fluid, {_count_text(wall)} "
+    counts = (f"{about}{count_text(total)} particles ({count_text(fluid)} fluid, {count_text(wall)} "
               f"in {layers} wall layers)")
     if too_big_for_memory:
         head = (f"the case is too big for this machine: {what} with {v.ref('resolution.dx')} needs "
                 f"{counts}, which at {BYTES_PER_PARTICLE} bytes per particle is "
-                f"{about}{_bytes_text(need)} of memory, but only {_bytes_text(avail)} is available here")
+                f"{about}{bytes_text(need)} of memory, but only {bytes_text(avail)} is available here")
     else:
         head = (f"the case has too many particles: {what} with {v.ref('resolution.dx')} needs "
                 f"{counts}, more than the {MAX_PARTICLES:,} that the int32 particle "
@@ -288,7 +288,7 @@ def _check_size(v, tank_paths: list[str], water_paths: list[str], what: str) -> 
     if not fits(suggest) or suggest > coarsest:
         suggest = hi
     v.fail(f"{head}; use a larger particle spacing, e.g. resolution.dx = {format_number(suggest)} m "
-           f"({'about ' + _count_text(sum(estimate_particles(suggest, layers, tank, water)))} particles)",
+           f"({'about ' + count_text(sum(estimate_particles(suggest, layers, tank, water)))} particles)",
            *keys)
 
 

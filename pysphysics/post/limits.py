@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 from pysphysics.io import rules
+from pysphysics.io.rules import bytes_text, count_text
 
 __all__ = ["TooBig", "Size", "MAX_POINTS", "MAX_OUTPUT_BYTES", "MAX_IMAGE_PIXELS",
            "WORK_BYTES_PER_VALUE", "FILE_BYTES_PER_VALUE", "CSV_BYTES_PER_VALUE",
@@ -92,29 +93,6 @@ def available_memory() -> int | None:
     The solver's reading of ``MemAvailable`` (:func:`pysphysics.io.rules.available_memory_bytes`);
     module-level so that tests can monkeypatch it."""
     return rules.available_memory_bytes()
-
-
-def count_text(n: float | int) -> str:
-    """7432 -> '7,432'; 1.2e13 -> '1.2e+13'; inf -> 'more than 1e+308' (the solver's style)."""
-    if n == math.inf:
-        return "more than 1e+308"
-    if n < 10**12:
-        return f"{int(n):,}"
-    lg = math.log10(n)  # exact enough for huge Python integers too
-    e = math.floor(lg)
-    return f"{10 ** (lg - e):.2g}e+{e:02d}"
-
-
-def bytes_text(b: float | int) -> str:
-    """Bytes as '3.2 MiB', '1.5 TiB'."""
-    if b == math.inf:
-        return "more than 1e+308 bytes"
-    for unit, size in (("EiB", 2**60), ("PiB", 2**50), ("TiB", 2**40), ("GiB", 2**30),
-                       ("MiB", 2**20), ("KiB", 2**10)):
-        if b >= size:
-            q = b / size
-            return f"{count_text(q)} {unit}" if q >= 10**9 else f"{q:.3g} {unit}"
-    return f"{int(b)} bytes"
 
 
 def axis_counts(extents: Sequence[float], spacing: float, minimum: int = 2) -> list:
