@@ -201,7 +201,7 @@ def _run(case, args) -> int:
 
     def announce():
         print(f"pysphysics: running {args.case} to t = {end:g} s (the first run compiles the "
-              "solver, about 25 s; later runs load it from the cache)", file=sys.stderr)
+              "solver, about 30 s; later runs load it from the cache)", file=sys.stderr)
 
     try:
         summary = run_case(case, out=args.out, threads=args.threads, observers=observers,
