@@ -138,11 +138,10 @@ def _run_options_error(args) -> str | None:
     announces itself)."""
     from pathlib import Path
 
-    import numba
+    from .jit import threads_error
 
-    if args.threads is not None and not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:
-        return (f"--threads {args.threads}: expected 1..{numba.config.NUMBA_NUM_THREADS} (cores "
-                "available to numba)")
+    if problem := threads_error(args.threads):
+        return problem
     if args.restart is not None:
         if args.overwrite:
             return ("--overwrite and --restart contradict each other: --restart continues the run "

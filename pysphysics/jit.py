@@ -112,13 +112,19 @@ class Specialised:
         return self._entry(*self.constants, *args)
 
 
+def threads_error(n: int | None) -> str | None:
+    """Why ``n`` numba threads cannot be used (None: they can, or ``n`` is None)."""
+    if n is not None and not 1 <= n <= numba.config.NUMBA_NUM_THREADS:
+        return f"--threads {n}: expected 1..{numba.config.NUMBA_NUM_THREADS} (cores available to numba)"
+    return None
+
+
 def set_threads(n: int | None) -> int:
     """Set the number of numba threads (``None`` keeps the default); returns the number in use."""
     if n is not None:
-        if n < 1 or n > numba.config.NUMBA_NUM_THREADS:
-            raise ValueError(
-                f"--threads {n}: expected 1..{numba.config.NUMBA_NUM_THREADS} (cores available to numba)"
-            )
+        problem = threads_error(n)
+        if problem:
+            raise ValueError(problem)
         numba.set_num_threads(n)
     return numba.get_num_threads()
 

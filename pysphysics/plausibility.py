@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from .io.casefile import case_error, value_ref
-from .io.rules import THROUGHPUT
+from .io.rules import THROUGHPUT, round_up
 
 __all__ = ["CHECKS", "check_setup", "check_run_length", "check_time_step", "check_viscous_stability",
            "check_gauges", "run_estimate", "duration_text", "VISCOUS_LIMIT"]
@@ -64,14 +64,6 @@ def _amount(x: float) -> str:
 def _count(x: float) -> str:
     """7432 -> '7,432'; 4.9e14 -> '4.9e+14'."""
     return f"{int(x):,}" if x < 1e7 else f"{x:.2g}"
-
-
-def _up(x: float) -> float:
-    """``x`` rounded up to two significant digits."""
-    if not (math.isfinite(x) and x > 0):
-        return x
-    e = math.floor(math.log10(x)) - 1
-    return math.ceil(x / 10.0**e - 1e-9) * 10.0**e
 
 
 def _down(x: float) -> float:
@@ -129,7 +121,7 @@ def check_run_length(case, setup, end_time: float | None = None) -> None:
         f"{value_ref(case, 'guards.max_particle_steps')} (about {at_limit}). Shorten case.end_time "
         f"(at most about {longest:.3g} s at this resolution) or coarsen resolution.dx; for a "
         f"deliberately long run set guards.max_particle_steps to at least "
-        f"{_up(est['particle_steps']):.2g}",
+        f"{round_up(est['particle_steps']):.2g}",
         "case.end_time", "guards.max_particle_steps", "resolution.dx", "time.cfl")
 
 

@@ -231,7 +231,7 @@ def bytes_text(b: float | int) -> str:
     return f"{int(b)} bytes"
 
 
-def _round_up(x: float) -> float:
+def round_up(x: float) -> float:
     """Up to two significant digits: 0.003124 -> 0.0032."""
     if not (math.isfinite(x) and x > 0):
         return x
@@ -284,7 +284,7 @@ def _check_size(v, tank_paths: list[str], water_paths: list[str], what: str) -> 
             break
         mid = math.exp(0.5 * (math.log(lo) + math.log(hi)))
         lo, hi = (lo, mid) if fits(mid) else (mid, hi)
-    suggest = _round_up(hi)
+    suggest = round_up(hi)
     if not fits(suggest) or suggest > coarsest:
         suggest = hi
     v.fail(f"{head}; use a larger particle spacing, e.g. resolution.dx = {format_number(suggest)} m "

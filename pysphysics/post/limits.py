@@ -32,7 +32,7 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 from pysphysics.io import rules
-from pysphysics.io.rules import bytes_text, count_text
+from pysphysics.io.rules import bytes_text, count_text, round_up
 
 __all__ = ["TooBig", "Size", "MAX_POINTS", "MAX_OUTPUT_BYTES", "MAX_IMAGE_PIXELS",
            "WORK_BYTES_PER_VALUE", "FILE_BYTES_PER_VALUE", "CSV_BYTES_PER_VALUE",
@@ -205,7 +205,7 @@ def coarsest_spacing(size_at: Callable[[float], Size], spacing: float, frames: i
             break
         mid = math.exp(0.5 * (math.log(lo) + math.log(hi)))
         lo, hi = (lo, mid) if size_at(mid).fits(frames) else (mid, hi)
-    up = _round_up(hi)
+    up = round_up(hi)
     return up if up <= largest and size_at(up).fits(frames) else hi
 
 
@@ -250,12 +250,3 @@ def _float(x) -> float:
     except OverflowError:
         return math.inf
     return math.inf if math.isnan(v) else v  # NaN only from inf * 0: unbounded, not "no size"
-
-
-def _round_up(x: float) -> float:
-    """Up to two significant digits: 0.003124 -> 0.0032."""
-    if not (math.isfinite(x) and x > 0):
-        return x
-    e = math.floor(math.log10(x)) - 1
-    up = math.ceil(x / 10.0**e - 1e-9) * 10.0**e
-    return float(f"{up:.2g}")
