@@ -60,11 +60,6 @@ class Setup:
         return int(nf - inside.sum())
 
 
-def fluid_outside_tank(setup: Setup) -> int:
-    """Fluid particles outside the tank's walls (:meth:`Setup.fluid_outside_tank`)."""
-    return setup.fluid_outside_tank()
-
-
 def _generator_arguments(case, dim, dx, layers, paddle_retreat=0.0):
     name = case.case.generator
     table = getattr(case, name)

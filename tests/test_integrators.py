@@ -8,7 +8,7 @@ from pysphysics.io.casefile import load_case
 
 
 def run(repo, integrator, end=0.25):
-    from pysphysics.assemble import build, fluid_outside_tank
+    from pysphysics.assemble import build
 
     case = load_case(repo / "cases" / "dambreak_2d.toml",
                      ["resolution.dx=0.05", f"time.integrator={integrator}"])
@@ -35,7 +35,7 @@ def run(repo, integrator, end=0.25):
         sim.run(t)
         energies.append(energy())
     com = np.average(p.pos[:, :nf], axis=1, weights=p.mass[:nf])
-    assert fluid_outside_tank(setup) == 0
+    assert setup.fluid_outside_tank() == 0
     assert np.all(np.isfinite(p.pos)) and np.all(np.isfinite(p.rho))
     assert p.mass.sum() == m0
     return e0, np.array(energies), com - com0, sim.step_count

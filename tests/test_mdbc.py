@@ -7,7 +7,7 @@ from pysphysics.boundaries.mdbc import ghost_points
 from pysphysics.cases.dambreak import dambreak
 from pysphysics.cases.geometry import tank_walls
 from pysphysics.io.casefile import CaseError, load_case
-from pysphysics.assemble import build, fluid_outside_tank
+from pysphysics.assemble import build
 
 DX = 0.1
 
@@ -96,7 +96,7 @@ def test_a_still_tank_with_mdbc_carries_its_weight(repo):
     assert -slope == pytest.approx(rho0 * g, rel=0.03)
     speed = np.sqrt(np.sum(p.vel[:, :nf] ** 2, axis=0))
     assert speed.max() < 0.02 * np.sqrt(g * H)
-    assert fluid_outside_tank(setup) == 0
+    assert setup.fluid_outside_tank() == 0
     # the walls carry the hydrostatic pressure: the first floor layer near rho0 g (H + dx/2)
     xb, zb = p.pos[0, nf:], p.pos[-1, nf:]
     first = np.isclose(zb, -case.resolution.dx / 2) & (xb > 2 * h) & (xb < L - 2 * h)

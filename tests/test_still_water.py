@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pysphysics.io.casefile import load_case
-from pysphysics.assemble import build, fluid_outside_tank
+from pysphysics.assemble import build
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +55,7 @@ def test_water_stays_still_and_in_the_tank(settled):
     # sqrt(gH) with dynamic boundaries) stays a tiny fraction of the potential energy scale M g H.
     m_fluid = p.mass[:nf].sum()
     assert ke.max() < 1e-4 * m_fluid * g * H
-    assert fluid_outside_tank(setup) == 0
+    assert setup.fluid_outside_tank() == 0
     # the free surface stays where it was (the wall gap of dynamic boundaries lifts it < 1 dx)
     top = np.sort(p.pos[-1, :nf])[-int(setup.scene.tank_upper[0] / dx):].mean() + dx / 2
     assert abs(top - H) < dx
@@ -85,7 +85,7 @@ def test_long_still_water_run_stays_still(repo):
     ke = np.array(ke)
     assert ke[10:].max() <= ke[:10].max()  # no growth over the second half
     assert abs(surface() - s0) < 0.5 * dx
-    assert fluid_outside_tank(setup) == 0
+    assert setup.fluid_outside_tank() == 0
 
 
 def test_float32_still_water_far_from_the_origin(repo):
@@ -102,7 +102,7 @@ def test_float32_still_water_far_from_the_origin(repo):
         nf = p.n_fluid
         order = np.argsort(p.pid[:nf])
         results[name] = (p.pos[:, :nf][:, order] - (np.array(offset)[:, None] if offset else 0.0),
-                         sim.pressure[:nf][order], fluid_outside_tank(setup))
+                         sim.pressure[:nf][order], setup.fluid_outside_tank())
     (x32, p32, out32), (x64, p64, out64) = results["far32"], results["origin64"]
     assert out32 == 0 and out64 == 0
     dx = case.resolution.dx
