@@ -28,7 +28,7 @@ from ..integrators import (
 from ..reductions import step_maxima
 from . import Backend, IntegrationKernels
 
-KERNELS = IntegrationKernels(
+INTEGRATION_KERNELS = IntegrationKernels(
     symplectic_predictor=symplectic_predictor,
     symplectic_corrector=symplectic_corrector,
     predictor_corrector_final=predictor_corrector_final,
@@ -43,7 +43,7 @@ class CpuBackend(Backend):
     """numba on the host (see the module docstring). Holds no state: the arrays are the host's."""
 
     name = "cpu"
-    integrate = KERNELS
+    integrate = INTEGRATION_KERNELS
 
     def __repr__(self) -> str:
         return "CpuBackend()"
