@@ -104,8 +104,9 @@ def test_memory_per_particle(quick):
                                                        "scheme", "integrator"))
         assert parts / int(r["n"]) == pytest.approx(per)
         assert float(r["bytes_particles"]) / int(r["n"]) >= state
-        # measured, and no leak of the size of the state per step: the peak resident set grows
-        # by build transients (the previous stop reported ~6 400 B/particle at 30k in 3D), far below this
+        # measured, and no leak of the size of the state per step: the peak resident set grows by
+        # build transients (the previous stop reported ~6 400 B/particle at 30k in 3D), far below
+        # this
         rss = float(r["rss_bytes_per_particle"])
         assert np.isfinite(rss) and rss < 100_000, rss
 
