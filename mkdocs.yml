@@ -20,6 +20,7 @@ nav:
   - User guide:
       - Case file reference: case_reference.md
       - Wave tanks: waves.md
+      - Moving tanks and floating bodies: bodies.md
       - 3D and SPHERIC Benchmark 2: spheric.md
       - Speed/accuracy studies: study.md
       - Post-processing: postprocessing.md

@@ -19,9 +19,11 @@ import numpy as np
 
 from .boundaries.damping import DampingZone
 from .boundaries.models import BOUNDARY_MODELS
-from .boundaries.motion import MovingBoundaries
+from .bodies import FloatingBodies, FloatingBody
+from .boundaries.motion import MovingBoundaries, tank_motion
 from .boundaries.wavemakers import wavemaker
 from .cases import GENERATORS
+from .cases.bodies import BodyShape, body_particles, ghost_points, remove_displaced, snapped
 from .cases.geometry import distance_to_box
 from .derived import HEADROOM, particle_mass, smoothing_length, wall_layers
 from .eos import hydrostatic_density, speed_of_sound, tait_b
@@ -47,6 +49,11 @@ class Setup:
     scheme: Scheme
     simulation: Simulation
     derived: dict
+    #: the imposed motion of the whole tank (``[tank_motion]``), None when it stands still
+    tank_motion: object = None
+    #: the floating bodies (``[floating]``) with their shapes, None when there are none
+    bodies: object = None
+    body_shapes: tuple = ()
 
     def fluid_outside_tank(self) -> int:
         """Fluid particles outside the tank's walls (above the walls counts as outside)."""
@@ -106,6 +113,16 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
         if motion is not None:
             raise ValueError("a wave tank cannot be shifted")
         scene = scene.shifted(offset)
+    moving_tank = None
+    if case.case.generator != "wavetank":
+        moving_tank = tank_motion(case, scene.tank_lower, scene.tank_upper)
+    if moving_tank is not None:  # every wall moves with the tank: motion 0
+        scene.boundary_motion = np.zeros(len(scene.boundary), dtype=np.int64)
+        motion = moving_tank
+    shapes = body_shapes(case)
+    if shapes:  # the bodies' particles join the walls, with the motions after the tank's or paddle's
+        first = 0 if motion is None else 1
+        add_bodies(scene, shapes, dx, layers, first)
 
     fl = case.fluid
     c0 = speed_of_sound(fl.c0_coefficient, fl.gravity, scene.water_height)
@@ -117,8 +134,12 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
     particles = ParticleSet.from_blocks(scene.fluid, scene.boundary, rho_fluid, rho_wall,
                                         mass)
     motions = None
-    if motion is not None:
-        motions = MovingBoundaries([motion])
+    bodies = [FloatingBody(name=f"body {k + 1} ({s.kind})", motion_id=k + (motion is not None),
+                           centre=np.array(s.centre), mass=m, inertia=i, free=f,
+                           gravity=np.array([0.0, -case.fluid.gravity]))
+              for k, (s, m, i, f) in enumerate(zip(shapes, *body_properties(case, shapes)))]
+    if motion is not None or bodies:
+        motions = MovingBoundaries(([motion] if motion is not None else []) + bodies)
         MovingBoundaries.tag(particles, scene.boundary_motion)
 
     ph = case.physics
@@ -142,6 +163,10 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
     if wall_model.data["wall_pass"] is not None:
         walls = wall_model.data["wall_pass"].for_scene(scene, particles.n_fluid, scheme.kernel_id,
                                                        h, scheme.kernel_alpha, fl.rho0, support)
+        for shape, body in zip(shapes, bodies):  # their ghosts through their own surface
+            own = np.flatnonzero(scene.boundary_motion == body.motion_id)
+            walls.add_body(particles.n_fluid + own, ghost_points(shape, scene.boundary[own]),
+                           body.motion_id)
     integrator = make_integrator(case.time.integrator,
                                  **INTEGRATORS.parameters_of(case, case.time.integrator))
 
@@ -150,20 +175,28 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
     upper = scene.tank_upper + wall + support
     upper[-1] += HEADROOM * (scene.tank_upper[-1] - scene.tank_lower[-1])
     lower = np.minimum(lower, scene.boundary.min(axis=0) - support)  # e.g. the bed behind a paddle
+    if moving_tank is not None:  # the domain holds the tank wherever its motion takes it
+        swept_lo, swept_hi = moving_tank.swept_box(scene.boundary.T, support)
+        lower = np.minimum(lower, swept_lo)
+        upper = np.maximum(upper, swept_hi + (upper - scene.tank_upper - wall - support))
     cells = CellList(lower, upper, support)
     gravity = np.zeros(dim)
     gravity[-1] = -fl.gravity
     control = TimeStepControl(cfl=case.time.cfl, h=h, dt_min=case.time.dt_min)
-    guards = build_guards(case, scene, lower, upper, dx, paddle=motion)
+    guards = build_guards(case, scene, lower, upper, dx, paddle=None if moving_tank else motion,
+                          frame=moving_tank)
     damping = None
     if case.case.generator == "wavetank" and case.wavetank.damping_length > 0:
         tank = case.wavetank
         rate = tank.damping_rate or 2 * math.pi / case.wavemaker.period
         damping = DampingZone(scene.tank_upper[0] - tank.damping_length, scene.tank_upper[0], rate)
         wave["damping"] = {"x0": damping.x0, "x1": damping.x1, "rate": rate}
+    floating = None
+    if bodies:
+        floating = FloatingBodies(bodies, scheme, scene.tank_lower, scene.tank_upper, 0.5 * dx)
     sim = Simulation(particles, scheme, cells, integrator, control, rho0=fl.rho0, tait_b=b,
                      gamma=fl.gamma, c0=c0, gravity=gravity, guards=guards, motions=motions,
-                     damping=damping, walls=walls)
+                     damping=damping, walls=walls, bodies=floating)
 
     # At rest the acceleration is g and the sound speed c0: the first step's value.
     dt0 = control(fl.gravity, c0 * (rho_fluid.max() / fl.rho0) ** (0.5 * (fl.gamma - 1)), 0.0)
@@ -187,7 +220,17 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
     }
     if wave:
         derived["wavemaker"] = wave
-    setup = Setup(case, scene, particles, scheme, sim, derived)
+    if moving_tank is not None:
+        derived["tank_motion"] = tank_description(moving_tank)
+    if bodies:
+        derived["floating_bodies"] = [
+            {"name": bd.name, "centre": [float(v) for v in bd.centre], "size": list(s.size),
+             "mass": bd.mass, "inertia": bd.inertia, "free": bd.free,
+             "particles": int(np.count_nonzero(scene.boundary_motion == bd.motion_id)),
+             "draft_archimedes": archimedes_draft(s, bd.mass, fl.rho0)}
+            for s, bd in zip(shapes, bodies)]
+    setup = Setup(case, scene, particles, scheme, sim, derived, tank_motion=moving_tank,
+                  bodies=floating, body_shapes=tuple(shapes))
     # What needs the scene and the first step: run length, gauges inside the tank, a first step
     # above dt_min, a viscosity the step can carry. Raises CaseError (exit 2), before any step.
     from .plausibility import check_setup
@@ -196,10 +239,82 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
     return setup
 
 
-def build_guards(case, scene, lower, upper, dx, paddle=None) -> Guards:
+def body_shapes(case) -> list:
+    """The case's floating bodies' shapes (``[floating]``), sides snapped to the lattice."""
+    fl = case.floating
+    out = []
+    for k, kind in enumerate(fl.shapes.split()):
+        d = fl.size_x[k]
+        size = (d, fl.size_z[k]) if kind == "box" else (d, d)
+        out.append(snapped(BodyShape(kind, (fl.centre_x[k], fl.centre_z[k]), size),
+                           case.resolution.dx))
+    return out
+
+
+def body_properties(case, shapes) -> tuple[list, list, list]:
+    """(masses, inertias, free degrees) of the bodies: given, or from the density and shape."""
+    fl = case.floating
+    n = len(shapes)
+    given_mass = list(fl.mass) or [0.0] * n
+    given_inertia = list(fl.inertia) or [0.0] * n
+    masses = [m if m > 0 else rho * s.area for m, rho, s in zip(given_mass, fl.density, shapes)]
+    inertias = [i if i > 0 else s.inertia(m) for i, m, s in zip(given_inertia, masses, shapes)]
+    free = fl.free.split() or ["xzr"] * n
+    return masses, inertias, free
+
+
+def archimedes_draft(shape, mass: float, rho0: float) -> float:
+    """The draft (m) at which a body upright in still water displaces its own mass: M / (rho0 a)
+    for a box of width a; for a cylinder the depth of the circular segment of area M / rho0
+    (bisection). NaN when it sinks."""
+    area = mass / rho0
+    if area >= shape.area:
+        return math.nan
+    if shape.kind == "box":
+        return area / shape.size[0]
+    r = 0.5 * shape.size[0]
+    lo, hi = 0.0, 2 * r
+    for _ in range(60):
+        d = 0.5 * (lo + hi)
+        theta = 2 * math.acos(1 - d / r)
+        if 0.5 * r * r * (theta - math.sin(theta)) < area:
+            lo = d
+        else:
+            hi = d
+    return 0.5 * (lo + hi)
+
+
+def add_bodies(scene, shapes, dx: float, layers: int, first_motion: int) -> None:
+    """Put the bodies' particles into the scene's walls (motion ``first_motion`` + k for body k)
+    and take out the water they displace."""
+    parts = [body_particles(s, dx, layers) for s in shapes]
+    motion = (np.full(len(scene.boundary), -1, dtype=np.int64) if scene.boundary_motion is None
+              else np.asarray(scene.boundary_motion, dtype=np.int64))
+    ids = [np.full(len(pts), first_motion + k, dtype=np.int64) for k, pts in enumerate(parts)]
+    scene.fluid = remove_displaced(scene.fluid, shapes, dx)
+    scene.boundary = np.concatenate([scene.boundary, *parts])
+    scene.boundary_motion = np.concatenate([motion, *ids])
+
+
+def tank_description(tank) -> dict:
+    """What ``pysphysics check`` prints of a tank motion: each signal's kind and size."""
+    out = {"pivot": [float(v) for v in tank.pivot]}
+    for name, sig, unit in (("sway", tank.sway, 1.0), ("roll", tank.roll, 180.0 / math.pi)):
+        if sig is None:
+            continue
+        if hasattr(sig, "period"):
+            out[name] = {"amplitude": sig.amplitude * unit, "period": sig.period,
+                         "stop_time": sig.stop_time}
+        else:
+            out[name] = {"file": sig.source, "extent": [v * unit for v in sig.extent]}
+    return out
+
+
+def build_guards(case, scene, lower, upper, dx, paddle=None, frame=None) -> Guards:
     """Per-step checks: density band, domain box, walls (a fluid particle more than dx/2 behind a
     tank face, below the top of the walls, below the scene's floor profile or behind the paddle
-    face, has penetrated)."""
+    face, has penetrated). ``frame``: a moving tank's motion; its walls are checked in its
+    frame."""
     g = case.guards
     floor = {} if scene.floor is None else {"floor_x": np.asarray(scene.floor[0], float),
                                             "floor_z": np.asarray(scene.floor[1], float)}
@@ -208,7 +323,8 @@ def build_guards(case, scene, lower, upper, dx, paddle=None) -> Guards:
     bounds = Bounds(domain_lower=np.asarray(lower, float), domain_upper=np.asarray(upper, float),
                     wall_lower=scene.tank_lower.astype(float), wall_upper=scene.tank_upper.astype(float),
                     wall_top=float(scene.tank_upper[-1]), tolerance=0.5 * dx, **floor)
-    return Guards(bounds, case.fluid.rho0, g.density_min, g.density_max, g.on_escape, paddle=paddle)
+    return Guards(bounds, case.fluid.rho0, g.density_min, g.density_max, g.on_escape, paddle=paddle,
+                  frame=frame)
 
 
 def describe(setup: Setup) -> str:
@@ -246,6 +362,27 @@ def describe(setup: Setup) -> str:
                if w["second_order_amplitude"] else ""))
     elif w:
         lines.append(f"wavemaker        {w['paddle']} driven by a motion file")
+    for body in d.get("floating_bodies", ()):
+        lines.append(f"floating body    {body['name']}: {body['particles']} particles, mass "
+                     f"{body['mass']:.4g} kg/m, inertia {body['inertia']:.4g} kg m^2/m, free in "
+                     f"{body['free']}; Archimedes draft {body['draft_archimedes']:.4g} m")
+    tm = d.get("tank_motion")
+    if tm:
+        parts = []
+        for name, unit in (("sway", "m"), ("roll", "deg")):
+            sig = tm.get(name)
+            if sig is None:
+                continue
+            if "file" in sig:
+                parts.append(f"{name} from {sig['file']} ({sig['extent'][0]:.4g} .. "
+                             f"{sig['extent'][1]:.4g} {unit})")
+            else:
+                stop = (f", stops at t = {sig['stop_time']:.4g} s"
+                        if math.isfinite(sig["stop_time"]) else "")
+                parts.append(f"{name} {sig['amplitude']:.4g} {unit}, T = {sig['period']:.4g} s"
+                             + stop)
+        pivot = ", ".join(f"{v:.4g}" for v in tm["pivot"])
+        lines.append(f"tank motion      {'; '.join(parts)} (pivot {pivot} m)")
     if w and "damping" in w:
         z = w["damping"]
         lines.append(f"damping zone     x = {z['x0']:.4g} .. {z['x1']:.4g} m, peak rate "

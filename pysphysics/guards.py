@@ -37,6 +37,8 @@ REMEDIES = {
     "escaped": "particles were thrown out of the computational domain (over the walls or through a "
                "corner): make the tank walls higher, or set guards.on_escape = \"drop\" to remove "
                "them and continue (as DualSPHysics does)",
+    "body": "a floating body reached a wall: place it further from the walls, or constrain "
+            "it (floating.free)",
     "penetrated": "fluid particles crossed a wall: use more wall layers (boundaries.layers), a "
                   "smaller time.cfl or a higher fluid.c0_coefficient",
 }
@@ -611,7 +613,7 @@ class Guards:
     """The per-step checks of one run."""
 
     def __init__(self, bounds: Bounds, rho0: float, density_min: float, density_max: float,
-                 on_escape: str = "stop", paddle=None):
+                 on_escape: str = "stop", paddle=None, frame=None):
         if on_escape not in ("stop", "drop"):
             raise ValueError("on_escape must be 'stop' or 'drop'")
         self.bounds = bounds
@@ -620,9 +622,32 @@ class Guards:
         self.density_band = (density_min, density_max)
         self.on_escape = on_escape
         self.paddle = paddle  # a motion with face_line(t) -> (x0, dx/dz, z0), or None
+        # a moving tank's motion (to_tank(points, t)): its walls are checked in its frame
+        self.frame = frame
         self._face = np.zeros(4)
         self.dropped = 0
         self._flags = np.zeros(0, dtype=np.uint8)
+
+    def _classify_in_tank(self, sim) -> tuple:
+        """The checks of a moving tank: density and walls on the fluid's positions in the tank's
+        frame (where its faces, floor and solids are those of the scene at rest), the domain box
+        on the inertial positions."""
+        sim.to_host()
+        p, b = sim.particles, self.bounds
+        nf = p.n_fluid
+        in_tank = self.frame.to_tank(p.pos[:, :nf], sim.time)
+        unbounded = np.full(p.dim, np.inf)
+        n_rho, _, n_pen = classify_particles(
+            in_tank, p.rho, nf, -unbounded, unbounded, b.wall_lower, b.wall_upper, b.wall_top,
+            b.tolerance, self.rho_lo, self.rho_hi, b.floor_x, b.floor_z, self._face, b.solids,
+            self._flags)
+        pos = p.pos[:, :nf]
+        out = ~np.all((pos >= b.domain_lower[:, None]) & (pos <= b.domain_upper[:, None]), axis=0)
+        flags = self._flags[:nf]
+        n_pen -= int(np.count_nonzero(flags[out] == 3))
+        n_rho -= int(np.count_nonzero(flags[out] == 1))
+        flags[out] = 2
+        return n_rho, int(out.sum()), n_pen
 
     def check(self, sim):
         """Raise :class:`GuardFailure`, or drop escaped particles when configured to."""
@@ -634,7 +659,9 @@ class Guards:
             self._face[:3] = self.paddle.face_line(sim.time)
             self._face[3] = 1.0
         backend = getattr(sim, "backend", None)
-        if backend is not None:  # classify_particles (above) on the backend's arrays
+        if self.frame is not None:
+            n_rho, n_out, n_pen = self._classify_in_tank(sim)
+        elif backend is not None:  # classify_particles (above) on the backend's arrays
             n_rho, n_out, n_pen = backend.classify(sim, self)
         else:  # a simulation reduced to what the guards read (tests): its arrays on the host
             n_rho, n_out, n_pen = classify_particles(

@@ -163,7 +163,17 @@ def gauge_recorder(setup, run_dir: Path, restart_time=None):
                          still_level=float(scene.water_level), restart_time=restart_time,
                          surface_walls=g.surface_walls, surface_reading=g.surface_reading,
                          sensor_faces=sensors, sensor_names=names,
-                         gravity=setup.simulation.gravity)
+                         gravity=setup.simulation.gravity, frame=setup.tank_motion)
+
+
+def body_recorder(setup, run_dir: Path, restart_time=None):
+    """The observer of the floating bodies' record (gauges/bodies.csv), or None without bodies."""
+    from .io.gauges import BodyRecorder
+
+    if setup.bodies is None:
+        return None
+    return BodyRecorder(run_dir, setup.bodies.bodies, setup.case.gauges.interval,
+                        restart_time=restart_time)
 
 
 def write_failure_files(run_dir: Path, sim, failure):

@@ -17,6 +17,11 @@ import numpy as np
 
 FLUID = 0
 BOUNDARY = 1
+#: particle extras of moving boundaries (paddles, moving tanks, floating bodies): the index of a
+#: boundary particle's motion (-1 = fixed) and its position at rest; the cell sort permutes them
+#: with the particles and checkpoints carry them
+MOTION_ID = "motion_id"
+MOTION_REF = "motion_ref"
 
 
 @dataclass

@@ -20,8 +20,8 @@ from .assemble import build, describe
 from .guards import GuardFailure
 from .io.checkpoint import CheckpointError, check_same_case, read_checkpoint
 from .io.files import atomic_write_text
-from .observers import (Checkpointer, ParticleOutput, RunLog, StepClock, gauge_recorder,
-                        write_failure_files)
+from .observers import (Checkpointer, ParticleOutput, RunLog, StepClock, body_recorder,
+                        gauge_recorder, write_failure_files)
 from .rundir import (check_run_directory, environment_info, prepare_run_directory,
                      run_directory, write_json)
 
@@ -145,7 +145,8 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
         except ValueError as e:
             raise CheckpointError(f"the checkpoint in {run_dir} cannot continue this run: {e}") from None
     hint = restart_hint or f"--restart {run_dir}"
-    log = gauges = None
+    log = None
+    records = []
     checkpoints = Checkpointer(run_dir, case.to_dict(), case.output.checkpoint_every,
                                last_time=sim.time if restart is not None else None)
     clock = None
@@ -165,15 +166,17 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
                 # the initial state, t = 0; on a restart, the checkpoint's state when its frame is
                 # missing (a checkpoint written when a frame could not be)
                 output.frame(sim)
-            gauges = gauge_recorder(setup, run_dir,
-                                    restart_time=sim.time if restart is not None else None)
-            extra = [gauges] if gauges is not None else []
-            if gauges is not None and restart is None:
-                gauges.on_step(sim, None)  # the initial state, t = 0
+            restart_time = sim.time if restart is not None else None
+            records = [r for r in (gauge_recorder(setup, run_dir, restart_time=restart_time),
+                                   body_recorder(setup, run_dir, restart_time=restart_time))
+                       if r is not None]
+            if restart is None:
+                for r in records:
+                    r.on_step(sim, None)  # the initial state, t = 0
             times = output_times(end, case.output.interval)
             clock = StepClock(log, threads)
             with StopRequest() as stop:
-                sim.run(end, times, [clock, output, log, checkpoints, *extra, *observers], stop=stop)
+                sim.run(end, times, [clock, output, log, checkpoints, *records, *observers], stop=stop)
                 if stop():
                     import signal as _signal
 
@@ -228,8 +231,8 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
             log.try_write(f"timings (s): {json.dumps(timings)}")
             log.try_write(summary.text())
             log.close()
-        if gauges is not None:
-            gauges.close()
+        for r in records:
+            r.close()
         try:
             write_json(run_dir / "summary.json", {
                 **{k: (str(v) if isinstance(v, Path) else v) for k, v in summary.__dict__.items()},

@@ -64,6 +64,9 @@ class Simulation:
     #: wall model that sets the wall particles' density before each rate evaluation
     #: (ModifiedDynamicBoundary); None: dynamic boundary particles (their own continuity equation)
     walls: object = None
+    #: floating rigid bodies (:class:`pysphysics.bodies.FloatingBodies`), moved by the fluid's
+    #: force; their particles are among the moving boundaries (``motions``)
+    bodies: object = None
     #: what does the operations of a step on the particles (:class:`pysphysics.backends.Backend`)
     backend: object = field(default_factory=CpuBackend)
     time: float = 0.0
@@ -144,6 +147,10 @@ class Simulation:
         t2 = _time.perf_counter()
         self.timings["pair_loop"] += t2 - t1
         self.timings["rates"] += t2 - t0
+        if self.bodies is not None:  # the fluid's force on each body, for its motion
+            self.backend.to_host(self)
+            self.bodies.update_loads(self)
+            self.timings["boundaries"] += _time.perf_counter() - t2
 
     def choose_dt(self) -> float:
         """The time step from the rates just evaluated, shortened to end at the next target time."""
@@ -181,6 +188,8 @@ class Simulation:
                 "n_fluid": p.n_fluid, "integrator": self.integrator.name,
                 "integrator_state": self.integrator.state(),
                 "dropped": self.guards.dropped if self.guards else 0}
+        if self.bodies is not None:
+            meta["bodies"] = self.bodies.state()
         return p.state_arrays(), meta
 
     def restore(self, arrays: dict, meta: dict):
@@ -205,6 +214,8 @@ class Simulation:
         self._last_dt = float(meta["last_dt"])
         if self.guards is not None:
             self.guards.dropped = int(meta.get("dropped", 0))
+        if self.bodies is not None and "bodies" in meta:
+            self.bodies.restore(meta["bodies"])
 
     # --- the loop --------------------------------------------------------------------------------
     def advance(self, until: float) -> StepInfo:
@@ -219,6 +230,8 @@ class Simulation:
         est = self._last_dt
         if remaining > est and remaining < 2.0 * est:
             self._dt_cap = 0.5 * remaining
+        if self.bodies is not None:
+            self.bodies.begin_step(self.time)
         dt = self.integrator.step(self)
         if self.damping is not None:
             t1 = _time.perf_counter()
@@ -230,6 +243,8 @@ class Simulation:
         self.step_count += 1
         if self.guards is not None:
             self.guards.check(self)
+        if self.bodies is not None:
+            self.bodies.check(self)
         self.timings["step"] += _time.perf_counter() - t0
         return StepInfo(self.step_count, self.time, dt, self.max_speed)
 

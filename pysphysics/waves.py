@@ -104,6 +104,20 @@ def period_from_kh(kh, depth, g: float = G):
     return _out(2.0 * np.pi / np.sqrt(g * kh / depth * np.tanh(kh)))
 
 
+def sloshing_period(length, depth, mode: int = 1, g: float = G):
+    """Natural period (s) of the n-th sloshing mode of a rectangular tank of length L and water
+    depth h, from linear theory: a standing wave with k_n = n pi / L, so
+
+        omega_n^2 = g k_n tanh(k_n h)
+
+    (Faltinsen & Timokha 2009, Sloshing, eq. 4.9; Ibrahim 2005). The first mode (n = 1) has a
+    node in the middle and antinodes at the walls."""
+    length = _positive("length", length)
+    if int(mode) < 1:
+        raise ValueError(f"mode must be 1 or more, got {mode}")
+    return period_from_kh(int(mode) * np.pi * _positive("depth", depth) / length, depth, g)
+
+
 def phase_speed(period, depth, g: float = G):
     """Phase speed c = omega / k (m/s)."""
     k = np.asarray(wavenumber(period, depth, g))

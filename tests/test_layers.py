@@ -14,11 +14,11 @@ PACKAGE = REPO / "pysphysics"
 LEVELS = {
     6: ["cli"],
     5: ["runner", "study", "case_reference", "post.validate_dambreak", "post.validate_waves",
-        "post.validate_second_order"],
+        "post.validate_second_order", "post.validate_sloshing", "post.validate_floating"],
     4: ["assemble", "plausibility", "observers", "rundir", "post"],
     3: ["io"],
     2: ["boundaries", "cases"],
-    1: ["solver", "integrators", "scheme", "filters", "sps", "guards", "backends"],
+    1: ["solver", "integrators", "scheme", "filters", "sps", "guards", "backends", "bodies"],
     0: ["kernels", "terms", "eos", "neighbours", "reductions", "linalg",
         "interpolation", "waves", "particles", "derived", "memory", "registry", "jit",
         "__init__",

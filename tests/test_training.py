@@ -12,7 +12,7 @@ Every `pysphysics ...` command quoted anywhere in the training pages (and in the
 point to them) is parsed with the real argument parser, its case file loaded with its `--set`
 overrides, and a study's members resolved -- nothing is run.
 
-Budget: the nine shortened forms take about a minute and three quarters on 2 cores (one thread each:
+Budget: the ten shortened forms take about two minutes on 2 cores (one thread each:
 tiny runs are faster on one thread, and do not fight the other tests for the cores); 07 (the
 dam break and the five post-processing commands) and 08 (73 steps of the 3D SPHERIC case, 45 000
 particles) take about 15 s each.
@@ -72,9 +72,9 @@ def _quoted_commands():
 # the folders and pages
 
 
-def test_there_are_nine_exercises():
+def test_there_are_ten_exercises():
     assert [e.name[:2] for e in EXERCISES] == ["01", "02", "03", "04", "05", "06", "07", "08",
-                                                "09"]
+                                                "09", "10"]
 
 
 @pytest.mark.parametrize("exercise", EXERCISES, ids=lambda p: p.name)

@@ -33,8 +33,9 @@ Ghost points (:meth:`ModifiedDynamicBoundary.for_scene`):
 - a scene with a bed profile (``Scene.floor``: the wave tank's flat bed, sloping beach and
   obstacle, then its end wall): the mirror through the nearest point of that polyline
   (:func:`profile_ghost_points`), so a sloping bed's ghosts lie along its normal;
-- moving bodies (wave paddles, ``Scene.boundary_motion``): the ghosts of the body at rest, fixed
-  in the body's frame. Before each evaluation the body's rigid motion is fitted to its particles'
+- moving bodies (wave paddles and moving tanks, ``Scene.boundary_motion``): the ghosts of the
+  body at rest (a paddle's across its face, a tank's by the box rule above), fixed in the body's
+  frame. Before each evaluation the body's rigid motion is fitted to its particles'
   present and rest positions (:func:`rigid_transform`, exact for the piston's translation and the
   flap's rotation) and the ghosts are moved with it: a moving boundary's ghost nodes move with
   it (English et al. 2022). The fit needs no time, so a restart from a
@@ -349,25 +350,36 @@ class ModifiedDynamicBoundary:
         :meth:`ParticleSet.from_blocks` (fluid first, then the walls in the scene's order)."""
         motion = scene.boundary_motion
         moving = np.zeros(len(scene.boundary), bool) if motion is None else motion >= 0
+        # a wave flume's moving walls are its paddle; a moving tank's walls keep the ghosts of
+        # the tank at rest (the rules below), carried with it by the rigid fit
+        paddle = moving if "paddle_x" in scene.info else np.zeros_like(moving)
         if scene.floor is None:
             g = ghost_points(scene.boundary, scene.tank_lower, scene.tank_upper, scene.solids,
                              support)
         else:
             g = np.full_like(scene.boundary, np.nan, dtype=float)
-            fixed = ~moving
+            fixed = ~paddle
             g[fixed] = profile_ghost_points(scene.boundary[fixed], bed_profile_surface(scene),
                                             support)
-        if moving.any():
+        if paddle.any():
             # a paddle at rest: its face at x = paddle_x, standing on the bed at z = tank_lower
             face = np.full(scene.dim, -np.inf)
             face[0] = scene.info.get("paddle_x", scene.tank_lower[0])
             face[-1] = scene.tank_lower[-1]
-            g[moving] = ghost_points(scene.boundary[moving], face, np.full(scene.dim, np.inf),
+            g[paddle] = ghost_points(scene.boundary[paddle], face, np.full(scene.dim, np.inf),
                                      None, support)
         ghost = np.full((scene.dim, n_fluid + len(g)), np.nan)
         ghost[:, n_fluid:] = g.T
         ids = () if motion is None else np.unique(motion[moving])
         return cls(ghost, kernel_id, h, kernel_alpha, rho0, moving=ids)
+
+    def add_body(self, pids, ghosts, motion_id: int) -> None:
+        """Give the particles ``pids`` of a floating body their ghosts at rest (m, dim), moved
+        with the body's rigid motion (motion ``motion_id``)."""
+        self.ghost[:, pids] = np.asarray(ghosts, dtype=np.float64).T
+        self.ghost_rest[:, pids] = self.ghost[:, pids]
+        if int(motion_id) not in self.moving:
+            self.moving = self.moving + (int(motion_id),)
 
     def follow_motions(self, particles) -> None:
         """Move the moving bodies' ghosts with the bodies' present rigid motion."""

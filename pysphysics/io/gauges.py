@@ -34,6 +34,7 @@ from .files import LineFile
 
 SURFACE_FILE = "surface.csv"
 PROBES_FILE = "probes.csv"
+BODIES_FILE = "bodies.csv"
 SENSORS_FILE = "sensors.csv"
 AXES = "xyz"
 
@@ -114,13 +115,100 @@ def read_gauges(path) -> GaugeSeries:
     return GaugeSeries(time=cols[header[0]], columns=dict(list(cols.items())[1:]), comments=comments)
 
 
-class GaugeRecorder:
+#: the header line of a moving tank's gauge files
+MOVING_TANK_NOTE = ("the gauges move with the tank: their coordinates are the tank's at rest; "
+                    "surface heights are along the tank's vertical; velocities are the inertial "
+                    "ones, in the tank's axes")
+
+
+def open_record(path, header, comments, restart_time=None) -> LineFile:
+    """A time-series CSV opened for writing: comment lines (``# ...``), then the header. On a
+    restart (``restart_time``), an existing file keeps its comments, header and the rows up to
+    that time, and the run appends from there (one record of each sample)."""
+    path = Path(path)
+    if restart_time is not None and path.exists():
+        keep = []
+        for line in path.read_text(encoding="utf-8").splitlines(keepends=True):
+            if line.startswith("#") or not line[:1].isdigit() and not line[:1] in "-.":
+                keep.append(line)
+            elif float(line.split(",", 1)[0]) <= restart_time + 1e-12:
+                keep.append(line)
+        f = LineFile(path)
+        f.writelines(keep)
+        return f
+    f = LineFile(path)
+    for c in comments:
+        f.write(f"# {c}\n")
+    f.write(",".join(header) + "\n")
+    return f
+
+
+class PeriodicSampler:
+    """An observer that calls ``sample(sim)`` every ``interval`` s of simulated time, from t = 0
+    or, on a restart, from the first sampling time after the restart."""
+
+    def start_sampling(self, interval: float, restart_time=None) -> None:
+        self.interval = interval
+        self.next_time = 0.0
+        if restart_time is not None:
+            self.next_time = (math.floor(restart_time / interval + 1e-9) + 1) * interval
+
+    def on_step(self, sim, info):
+        if sim.time >= self.next_time - 1e-9 * self.interval:
+            self.sample(sim)
+            self.next_time = (math.floor(sim.time / self.interval + 1e-9) + 1) * self.interval
+
+    def on_output(self, sim):
+        pass
+
+
+class BodyRecorder(PeriodicSampler):
+    """Observer writing the floating bodies' motion and loads every ``interval`` s to
+    ``gauges/bodies.csv``: per body its centre x, z (m), rotation theta about y (deg, the top
+    towards +x), velocity u, w (m/s), rate of turn (deg/s), and the fluid's force Fx, Fz (N per m
+    of width) and torque (N m per m). ``bodies``: objects with ``name``, ``position``,
+    ``velocity``, ``angle``, ``omega``, ``fluid_force`` and ``torque``
+    (:class:`pysphysics.bodies.FloatingBody`). The loads are NaN before the first evaluation
+    (the initial state's row)."""
+
+    def __init__(self, run_dir, bodies, interval: float, restart_time=None):
+        self.bodies = list(bodies)
+        names = ["time [s]"]
+        for k in range(len(self.bodies)):
+            tag = f"body{k + 1}"
+            names += [f"{tag} x [m]", f"{tag} z [m]", f"{tag} theta [deg]", f"{tag} u [m/s]",
+                      f"{tag} w [m/s]", f"{tag} omega [deg/s]", f"{tag} Fx [N/m]",
+                      f"{tag} Fz [N/m]", f"{tag} torque [N m/m]"]
+        folder = Path(run_dir) / "gauges"
+        folder.mkdir(parents=True, exist_ok=True)
+        self.file = open_record(folder / BODIES_FILE, names, [
+            "floating bodies: centre of mass, rotation about y (positive: the top towards +x), "
+            "velocities, and the fluid's force and torque about the centre (gravity not "
+            "included), per m of width",
+            "bodies: " + "; ".join(f"body{k + 1} = {b.name}" for k, b in enumerate(self.bodies))],
+            restart_time)
+        self.start_sampling(interval, restart_time)
+
+    def sample(self, sim):
+        row = [f"{sim.time:.9g}"]
+        for b in self.bodies:
+            loads = (*b.fluid_force, b.torque) if b.loads_known else (math.nan,) * 3
+            values = (*b.position, math.degrees(b.angle), *b.velocity, math.degrees(b.omega),
+                      *loads)
+            row += [f"{v:.9g}" for v in values]
+        self.file.write(",".join(row) + "\n")
+
+    def close(self):
+        self.file.close()
+
+
+class GaugeRecorder(PeriodicSampler):
     """Observer sampling surface gauges and point probes every ``interval`` seconds."""
 
     def __init__(self, run_dir: Path, *, kernel: str, h: float, dim: int, interval: float,
                  surface_points, probe_points, z_range, still_level: float, restart_time=None,
                  surface_walls: bool = True, surface_reading: str = "crossing",
-                 sensor_faces=(), sensor_names=(), gravity=None):
+                 sensor_faces=(), sensor_names=(), gravity=None, frame=None):
         self.dir = Path(run_dir) / "gauges"
         self.dir.mkdir(parents=True, exist_ok=True)
         self.kernel, self.h, self.dim = kernel, h, dim
@@ -133,6 +221,9 @@ class GaugeRecorder:
         #: one (dim, k) array of face points per sensor (see :func:`sensor_points`)
         self.sensor_points = [np.asarray(face, dtype=float) for face in sensor_faces]
         self.gravity = None if gravity is None else np.asarray(gravity, dtype=float)
+        #: a moving tank's motion (``TankMotion``): every point is fixed to the tank, given in its
+        #: frame at rest, and the particles are read in that frame
+        self.frame = frame
         self.files = []
         self._surface = self._probes = self._sensors = None
         line_axes = "xy" if dim == 3 else "x"
@@ -173,26 +264,12 @@ class GaugeRecorder:
                 "sensors (centre, face normal into the fluid, diameter, face points): "
                 + "; ".join(f"{n} ({pts.shape[1]})" for n, pts in
                             zip(sensor_names, self.sensor_points))], restart_time)
-        self.next_time = 0.0
-        if restart_time is not None:
-            self.next_time = (math.floor(restart_time / interval + 1e-9) + 1) * interval
+        self.start_sampling(interval, restart_time)
 
     def _open(self, name, header, comments, restart_time):
-        path = self.dir / name
-        if restart_time is not None and path.exists():
-            keep = []
-            for line in path.read_text(encoding="utf-8").splitlines(keepends=True):
-                if line.startswith("#") or not line[:1].isdigit() and not line[:1] in "-.":
-                    keep.append(line)
-                elif float(line.split(",", 1)[0]) <= restart_time + 1e-12:
-                    keep.append(line)
-            f = LineFile(path)
-            f.writelines(keep)
-        else:
-            f = LineFile(path)
-            for c in comments:
-                f.write(f"# {c}\n")
-            f.write(",".join(header) + "\n")
+        if self.frame is not None:
+            comments = list(comments) + [MOVING_TANK_NOTE]
+        f = open_record(self.dir / name, header, comments, restart_time)
         self.files.append(f)
         return f
 
@@ -202,9 +279,16 @@ class GaugeRecorder:
         sim.to_host()  # a device backend's state, copied back to the host arrays read here
         p = sim.particles
         nf = p.n_fluid
-        pos = p.pos[:, :nf]
+        pos, wall_pos = p.pos[:, :nf], p.pos[:, nf:]
+        if self.frame is not None:  # the particles where the tank at rest has them
+            from ..boundaries.motion import MOTION_REF
+
+            pos = self.frame.to_tank(pos, sim.time)
+            wall_pos = p.extras[MOTION_REF][:, nf:]
         vol = p.mass[:nf] / p.rho[:nf]
-        walls = self._walls_near_lines(p) if self.surface_walls and self._surface else None
+        wall_vol = p.mass[nf:] / p.rho[nf:]
+        walls = (self._walls_near(wall_pos, wall_vol, self.surface_points, horizontal=True)
+                 if self.surface_walls and self._surface else None)
         interp = Interpolator(pos, vol, self.kernel, self.h, self.dim, walls=walls)
         t = f"{sim.time:.9g}"
         if self._surface is not None:
@@ -217,29 +301,37 @@ class GaugeRecorder:
             sim.to_host()
         if self._sensors is not None:
             flat = np.hstack(self.sensor_points)
-            wall = Interpolator(*self._walls_near(p, flat), self.kernel, self.h, self.dim)
-            p_face = interp.wall_pressure(flat, sim.pressure[:nf], p.rho[:nf], self.gravity,
-                                          wall_fraction=wall.fluid_fraction(flat))
+            wall = Interpolator(*self._walls_near(wall_pos, wall_vol, flat), self.kernel, self.h,
+                                self.dim)
+            phi_w = wall.fluid_fraction(flat)
             ends = np.cumsum([pts.shape[1] for pts in self.sensor_points])[:-1]
-            means = [float(np.mean(part)) for part in np.split(p_face, ends)]
+            if self.frame is None:
+                p_face = interp.wall_pressure(flat, sim.pressure[:nf], p.rho[:nf], self.gravity,
+                                              wall_fraction=phi_w)
+                means = [float(np.mean(part)) for part in np.split(p_face, ends)]
+            else:  # g - a_w of each sensor, in the tank's axes
+                means = []
+                for pts, phi in zip(self.sensor_points, np.split(phi_w, ends)):
+                    accel = self.frame.acceleration(pts.mean(axis=1), sim.time)
+                    g = self.frame.vector_to_tank(self.gravity - accel, sim.time)
+                    means.append(float(np.mean(interp.wall_pressure(
+                        pts, sim.pressure[:nf], p.rho[:nf], g, wall_fraction=phi))))
             self._sensors.write(t + "," + ",".join(f"{v:.7g}" for v in means) + "\n")
         if self._probes is not None:
-            fields = np.vstack([p.vel[:, :nf], sim.pressure[None, :nf]])
+            vel = p.vel[:, :nf]
+            if self.frame is not None:
+                vel = self.frame.vector_to_tank(vel, sim.time)
+            fields = np.vstack([vel, sim.pressure[None, :nf]])
             vals = np.asarray(interp.interpolate(self.probe_points, fields))  # (dim + 1, m)
             self._probes.write(t + "," + ",".join(f"{v:.7g}" for v in vals.T.ravel()) + "\n")
 
-    def _walls_near_lines(self, p):
-        """(positions, volumes) of the wall particles within one support of a surface line,
-        horizontally: the only ones the surface search can see."""
-        return self._walls_near(p, self.surface_points, horizontal=True)
-
-    def _walls_near(self, p, points, horizontal=False):
-        """(positions, volumes) of the wall particles within one support of any of ``points``
-        (dim, k), or of vertical lines at ``points`` (dim - 1, k) when ``horizontal``."""
+    def _walls_near(self, wall, volume, points, horizontal=False):
+        """(positions, volumes) of the wall particles (``wall`` (dim, nb), ``volume`` (nb,))
+        within one support of any of ``points`` (dim, k), or of vertical lines at ``points``
+        (dim - 1, k) when ``horizontal`` (the only walls a surface search can see)."""
         from ..kernels import support_radius
 
         support = support_radius(self.kernel) * self.h
-        wall = p.pos[:, p.n_fluid:]
         axes = wall[:-1] if horizontal else wall
         # one pass over every wall particle for the points' common box, then each point's own
         # test on the few inside it: 9 sensors over SPHERIC 2's 57 401 walls took 34 ms a sample
@@ -251,16 +343,8 @@ class GaugeRecorder:
         near = np.zeros(inside.size, dtype=bool)
         for point in points.T:
             near |= np.all(np.abs(candidates - point[:, None]) < support, axis=0)
-        idx = p.n_fluid + inside[near]
-        return p.pos[:, idx], p.mass[idx] / p.rho[idx]
-
-    def on_step(self, sim, info):
-        if sim.time >= self.next_time - 1e-9 * self.interval:
-            self.sample(sim)
-            self.next_time = (math.floor(sim.time / self.interval + 1e-9) + 1) * self.interval
-
-    def on_output(self, sim):
-        pass
+        idx = inside[near]
+        return wall[:, idx], volume[idx]
 
     def close(self):
         for f in self.files:

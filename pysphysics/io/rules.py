@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ..derived import min_wall_layers
 # the size texts and the memory reading are the numpy core's (pysphysics.post.sph_numpy, which
 # the ParaView filters import without numba): one implementation for the solver, the
@@ -306,6 +308,127 @@ def rule_wavetank_size(v) -> None:
     """The particles (water + walls, estimated before anything is allocated) must fit in the available memory at 400 bytes per particle, and number at most 2**31 - 1."""
     _check_size(v, ["wavetank.length", "wavetank.tank_height"], ["wavetank.length", "wavetank.depth"],
                 "the wave tank")
+
+
+def floating_shapes(v) -> list[tuple]:
+    """The case's floating bodies as (kind, centre (x, z), size (a, b)) from [floating]."""
+    from ..cases.bodies import BodyShape
+
+    kinds = v["floating.shapes"].split()
+    out = []
+    for k, kind in enumerate(kinds):
+        d = v["floating.size_x"][k]
+        size = (d, v["floating.size_z"][k]) if kind == "box" else (d, d)
+        out.append(BodyShape(kind, (v["floating.centre_x"][k], v["floating.centre_z"][k]), size))
+    return out
+
+
+def rule_floating(v) -> None:
+    """Floating bodies are 2D; every list of [floating] has one entry per shape (mass and inertia may be empty); sizes and densities are positive; each body is at least 2 dx across, inside the tank at least one wall thickness (layers * dx) from its walls and from the other bodies."""
+    kinds = v["floating.shapes"].split()
+    if not kinds:
+        return
+    if v["case.dimensions"] != 2:
+        v.fail(f"floating bodies are 2D in this version: {v.ref('floating.shapes')} needs "
+               f"{v.ref('case.dimensions')} = 2", "floating.shapes", "case.dimensions")
+    n = len(kinds)
+    for name in ("centre_x", "centre_z", "size_x", "density") + (("size_z",) if "box" in kinds else ()):
+        got = len(v[f"floating.{name}"])
+        if got != n:
+            v.fail(f"{v.ref(f'floating.{name}')} has {got} value(s) for the {n} bodies of "
+                   f"{v.ref('floating.shapes')}: give one per body", f"floating.{name}",
+                   "floating.shapes")
+    for name in ("mass", "inertia"):
+        got = len(v[f"floating.{name}"])
+        if got not in (0, n):
+            v.fail(f"{v.ref(f'floating.{name}')} has {got} value(s) for {n} bodies: give one per "
+                   f"body (0 = computed) or none", f"floating.{name}")
+        if any(m < 0 for m in v[f"floating.{name}"]):
+            v.fail(f"{v.ref(f'floating.{name}')} must not be negative", f"floating.{name}")
+    free = v["floating.free"].split()
+    if free and len(free) != n:
+        v.fail(f"{v.ref('floating.free')} has {len(free)} word(s) for {n} bodies: one per body",
+               "floating.free")
+    dx = v["resolution.dx"]
+    shapes = floating_shapes(v)
+    for k, (s, rho) in enumerate(zip(shapes, v["floating.density"])):
+        what = f"floating body {k + 1} ({s.kind})"
+        if min(s.size) < 2 * dx:
+            key = "floating.size_x" if s.size[0] < 2 * dx else "floating.size_z"
+            v.fail(f"{what} is {format_number(min(s.size))} m across, less than 2 particle "
+                   f"spacings ({v.ref('resolution.dx')}): it would have no particles to speak of",
+                   key, "resolution.dx")
+        if not rho > 0:
+            v.fail(f"{what}: {v.ref('floating.density')} must be positive, got {rho:g}",
+                   "floating.density")
+    generator = v["case.generator"]
+    if generator == "wavetank":
+        lo_x, hi_x = 0.0, v["wavetank.length"]
+        top = v["wavetank.tank_height"]
+    else:
+        lo_x, hi_x = 0.0, v[f"{generator}.tank_length"]
+        top = v[f"{generator}.tank_height"]
+    gap = (v["boundaries.layers"] or min_wall_layers(v["resolution.h_factor"],
+                                                      v["physics.kernel"])) * dx
+    for k, s in enumerate(shapes):
+        lo, hi = s.lower(), s.upper()
+        if lo[0] < lo_x + gap or hi[0] > hi_x - gap or lo[1] < gap or hi[1] > top:
+            v.fail(f"floating body {k + 1} spans x = {format_number(lo[0])} .. "
+                   f"{format_number(hi[0])} m, z = {format_number(lo[1])} .. {format_number(hi[1])} m: "
+                   f"it must lie inside the tank (x = {format_number(lo_x)} .. {format_number(hi_x)} m, "
+                   f"z = 0 .. {format_number(top)} m) at least {format_number(gap)} m (the wall "
+                   f"layers) from its walls", "floating.centre_x", "floating.centre_z")
+        for j in range(k):
+            o = shapes[j]
+            if np.all(lo < o.upper() + gap) and np.all(o.lower() < hi + gap):
+                v.fail(f"floating bodies {j + 1} and {k + 1} overlap or are closer than the wall "
+                       f"layers ({format_number(gap)} m): bodies do not interact with each other",
+                       "floating.centre_x", "floating.centre_z")
+
+
+def tank_motion_given(v) -> bool:
+    """Whether the case moves its tank (a sway or a roll, regular or from a file)."""
+    return bool(v["tank_motion.sway_amplitude"] > 0 or v["tank_motion.roll_amplitude"] > 0
+                or v["tank_motion.sway_file"] or v["tank_motion.roll_file"])
+
+
+def rule_tank_motion(v) -> None:
+    """A moving tank is a "dambreak" or "still_water" tank (a wave flume has its paddle); a sway or roll is regular or from a file, not both; motion files are readable (time, value) rows; the pivot has one coordinate per dimension; a sway moves the tank less than its length."""
+    if not tank_motion_given(v):
+        return
+    generator = v["case.generator"]
+    if generator not in ("dambreak", "still_water"):
+        v.fail(f"[tank_motion] moves a whole tank, and {v.ref('case.generator')} builds a wave flume "
+               f"driven by its paddle ([wavemaker]); remove the sway and roll of [tank_motion] or use "
+               f"generator \"still_water\" or \"dambreak\"", "case.generator")
+    from ..boundaries.motion import MotionFileError, TabulatedSignal
+
+    reach = {}
+    for what, unit in (("sway", "displacement in m"), ("roll", "angle in degrees")):
+        amp, file = f"tank_motion.{what}_amplitude", f"tank_motion.{what}_file"
+        if v[amp] > 0 and v[file]:
+            v.fail(f"give a regular {what} ({v.ref(amp)}) or a {what} file ({v.ref(file)}), not "
+                   f"both", amp, file)
+        reach[what] = v[amp]
+        if v[file]:
+            try:
+                signal = TabulatedSignal.read(v.path(v[file]))
+            except MotionFileError as e:
+                v.fail(f"{v.ref(file)} (rows of time in s, {unit}): {e}", file)
+            reach[what] = max(abs(x) for x in signal.extent)
+    if v["tank_motion.roll_file"] and reach["roll"] > 45.0:
+        v.fail(f"{v.ref('tank_motion.roll_file')} rolls the tank {format_number(reach['roll'])} "
+               f"degrees, more than 45: is the angle column in degrees?", "tank_motion.roll_file")
+    pivot = v["tank_motion.pivot"]
+    dim = v["case.dimensions"]
+    if pivot and len(pivot) != dim:
+        v.fail(f"{v.ref('tank_motion.pivot')} needs {dim} coordinates ({'x, y, z' if dim == 3 else 'x, z'}"
+               f"), got {len(pivot)}", "tank_motion.pivot")
+    length = v[f"{generator}.tank_length"]
+    if reach["sway"] >= length:
+        key = "tank_motion.sway_file" if v["tank_motion.sway_file"] else "tank_motion.sway_amplitude"
+        v.fail(f"{v.ref(key)} sways the tank {format_number(reach['sway'])} m, as far as or further "
+               f"than its length {v.ref(f'{generator}.tank_length')}: is the displacement in m?", key)
 
 
 def rule_wavemaker(v) -> None:

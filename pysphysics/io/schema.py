@@ -35,10 +35,10 @@ from ..scheme import PRECISIONS
 from ..terms import DENSITY_DIFFUSIONS, VISCOSITIES
 from .keys import FloatVector, Key, Section, assemble, key, method_key, method_tables, section
 from .rules import (EXTENT, GAMMA, GRAVITY, LENGTH, MAX_PARTICLE_STEPS, PERIOD, RHO0,
-                    rule_dambreak_fits, rule_dambreak_obstacles,
+                    rule_dambreak_fits, rule_dambreak_obstacles, rule_floating,
                     rule_dambreak_resolution, rule_dambreak_size, rule_gauges,
                     rule_output_interval, rule_still_water_fits, rule_still_water_resolution,
-                    rule_still_water_size, rule_wall_layers, rule_wavemaker,
+                    rule_still_water_size, rule_tank_motion, rule_wall_layers, rule_wavemaker,
                     rule_wavetank_geometry, rule_wavetank_resolution, rule_wavetank_size)
 
 __all__ = ["SCHEMA", "iter_sections", "iter_keys", "find_key", "find_section"]
@@ -140,6 +140,61 @@ SCHEMA = section(
             "file"),
         when=("case.generator", "wavetank"),
         rules=[rule_wavemaker],
+    ),
+    section(
+        "tank_motion", "Imposed motion of the whole tank (sloshing), for generators \"dambreak\" "
+        "and \"still_water\": a sway along x and a roll about an axis parallel to y, in the "
+        "inertial frame (the walls move; gravity stays along -z). Gauges, probes and wall sensors "
+        "are fixed to the tank: their coordinates are the tank's at rest. No sway and no roll "
+        "(the defaults): the tank stands still and the run pays nothing for this section.",
+        key("sway_amplitude", float, 0.0, "m", "amplitude A of the sway X(t) = A sin(2 pi t / "
+            "T_sway) along x; 0 = no regular sway", ge=0.0, plausible=LENGTH),
+        key("sway_period", float, 1.0, "s", "period T_sway of the sway", gt=0.0, plausible=PERIOD),
+        key("sway_file", str, "", doc="instead of a regular sway: a file of (time in s, "
+            "displacement in m) rows, relative to the case file; \"\" = none"),
+        key("roll_amplitude", float, 0.0, "deg", "amplitude of the roll theta(t) = amplitude "
+            "sin(2 pi t / T_roll), positive tilting the tank's top towards +x; 0 = no regular "
+            "roll", ge=0.0, le=45.0),
+        key("roll_period", float, 1.0, "s", "period T_roll of the roll", gt=0.0, plausible=PERIOD),
+        key("roll_file", str, "", doc="instead of a regular roll: a file of (time in s, angle in "
+            "degrees) rows, relative to the case file; \"\" = none"),
+        key("pivot", FloatVector(), (), "m", "the roll axis's point, x, [y,] z in the tank at "
+            "rest; [] = the middle of the tank's floor"),
+        key("ramp_periods", float, 1.0, "-", doc="smooth start of a regular sway or roll, in its "
+            "periods (the signal times (1 - cos(pi t / T_ramp)) / 2)", ge=0.0),
+        key("cycles", float, 0.0, "-", doc="a regular sway or roll stops after this many periods, "
+            "faded out over the ramp (then the water sloshes freely: its natural period); 0 = "
+            "it goes on to the end", ge=0.0),
+        rules=[rule_tank_motion],
+    ),
+    section(
+        "floating", "Floating rigid bodies (2D): boxes and cylinders of boundary particles moved by "
+        "the fluid's force and torque on them and gravity (pysphysics.bodies). One entry per body "
+        "in each list; no shapes (the default): no bodies, and the run pays nothing for them. "
+        "Their motion and loads go to gauges/bodies.csv in the run folder, every gauges.interval.",
+        key("shapes", str, "", doc="each body's shape, one word per body: \"box\" or "
+            "\"cylinder\", e.g. \"box box\"; \"\" = none",
+            pattern=r"\s*((box|cylinder)(\s+(box|cylinder))*)?\s*",
+            pattern_doc="the words box and cylinder separated by spaces"),
+        key("centre_x", FloatVector(), (), "m", "x of each body's centre (of its shape, and of "
+            "mass) at the start"),
+        key("centre_z", FloatVector(), (), "m", "z of each body's centre at the start"),
+        key("size_x", FloatVector(), (), "m", "a box's side along x, or a cylinder's diameter"),
+        key("size_z", FloatVector(), (), "m", "a box's side along z (ignored for a cylinder: give "
+            "its diameter again or 0)"),
+        key("density", FloatVector(), (), "kg/m^3", "each body's mean density (its mass is the "
+            "density times its area per m of width); below the water's it floats"),
+        key("mass", FloatVector(), (), "kg", "instead of the density: each body's mass per m of "
+            "width, 0 = from the density; [] = all from the density"),
+        key("inertia", FloatVector(), (), "kg m^2", "each body's moment of inertia about its centre "
+            "per m of width, 0 = a uniform body's (M (a^2 + b^2) / 12, M R^2 / 2); [] = all "
+            "uniform"),
+        key("free", str, "", doc="each body's degrees of freedom, one word per body of the letters "
+            "x, z (translations) and r (rotation about y), e.g. \"xzr z\" (the second body only "
+            "heaves); \"\" = all free",
+            pattern=r"\s*([xzr]+(\s+[xzr]+)*)?\s*",
+            pattern_doc="words of the letters x, z and r separated by spaces"),
+        rules=[rule_floating],
     ),
     section(
         "resolution", "Particle spacing and smoothing length.",

@@ -6,7 +6,7 @@ import re
 from pathlib import Path
 
 
-from ..io.gauges import PROBES_FILE, SENSORS_FILE, SURFACE_FILE, read_gauges
+from ..io.gauges import BODIES_FILE, PROBES_FILE, SENSORS_FILE, SURFACE_FILE, read_gauges
 
 
 def _still_level(comments) -> float | None:
@@ -105,6 +105,31 @@ def plot_sensors(path, out, title=""):
     return _save(fig, out, title)
 
 
+def plot_bodies(path, out, title=""):
+    """The floating bodies' record: sway (x - x0), heave (z - z0), roll and the fluid's vertical
+    force against time, one colour per body."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    g = read_gauges(path)
+    bodies = sorted({name.split(" ", 1)[0] for name in g.columns})
+    panels = [("x [m]", "sway x - x0 [m]", True), ("z [m]", "heave z - z0 [m]", True),
+              ("theta [deg]", "roll [deg]", False), ("Fz [N/m]", "fluid Fz [N/m]", False)]
+    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 7.5), sharex=True)
+    for ax, (column, label, relative) in zip(axes, panels):
+        for k, body in enumerate(bodies):
+            series = g[f"{body} {column}"]
+            ax.plot(g.time, series - (series[0] if relative else 0.0), lw=0.9, color=f"C{k}",
+                    label=body)
+        ax.set_ylabel(label)
+        ax.axhline(0.0, color="0.6", lw=0.5)
+    axes[0].legend(fontsize=8, loc="upper right")
+    axes[-1].set_xlabel("time [s]")
+    return _save(fig, out, title)
+
+
 def plot_run_gauges(run_dir, out_dir=None) -> list[Path]:
     """PNG plots of every gauge file of a run; returns their paths."""
     run_dir = Path(run_dir)
@@ -121,7 +146,10 @@ def plot_run_gauges(run_dir, out_dir=None) -> list[Path]:
     if (gdir / SENSORS_FILE).exists():
         made.append(plot_sensors(gdir / SENSORS_FILE, out_dir / "sensors.png",
                                  f"{run_dir.name}: wall pressure sensors"))
+    if (gdir / BODIES_FILE).exists():
+        made.append(plot_bodies(gdir / BODIES_FILE, out_dir / "bodies.png",
+                                f"{run_dir.name}: floating bodies"))
     return made
 
 
-__all__ = ["plot_surface", "plot_probes", "plot_sensors", "plot_run_gauges"]
+__all__ = ["plot_surface", "plot_probes", "plot_sensors", "plot_bodies", "plot_run_gauges"]

@@ -1,0 +1,86 @@
+"""Floating bodies in still water against Archimedes: the draft at which each floats.
+
+The case is ``cases/floating_box_2d.toml`` with a second body: a box (0.2 x 0.1 m) and a cylinder
+(0.16 m across) of half the water's density, released 2 cm above their floating positions. They heave,
+radiate waves (which the tank's walls send back) and settle about their equilibrium; the draft is
+the still-water level (the mean of the surface gauges) less the body's lowest point, both averaged
+over the second half of the run, and is compared with Archimedes' M / rho0 = the displaced area
+(:func:`pysphysics.assemble.archimedes_draft`). The heave's range over that window is reported
+beside it.
+
+Run it with ``python -m pysphysics.post.validate_floating`` or the slow test
+``tests/test_validation_floating.py``; the result goes to ``<run>/floating_validation.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..io.gauges import BODIES_FILE, SURFACE_FILE, read_gauges
+
+CASE = Path(__file__).resolve().parents[2] / "cases" / "floating_box_2d.toml"
+#: the box of the case and a cylinder beside it, both half the water's density
+TWO_BODIES = ["floating.shapes=\"box cylinder\"", "floating.centre_x=[0.6, 1.4]",
+              "floating.centre_z=[0.42, 0.42]", "floating.size_x=[0.2, 0.16]",
+              "floating.size_z=[0.1, 0.16]", "floating.density=[500.0, 500.0]",
+              "floating.free=\"xzr xzr\"", "gauges.surface_x=[0.2, 1.0, 1.8]"]
+
+
+def analyse(run_dir, setup, start: float) -> list[dict]:
+    """Each body's measured draft from ``start`` on against Archimedes'."""
+    from ..assemble import archimedes_draft
+
+    bodies = read_gauges(Path(run_dir) / "gauges" / BODIES_FILE)
+    surface = read_gauges(Path(run_dir) / "gauges" / SURFACE_FILE)
+    level = float(np.mean([col[surface.time >= start] for col in surface.columns.values()]))
+    keep = bodies.time >= start
+    out = []
+    for k, (shape, body) in enumerate(zip(setup.body_shapes, setup.bodies.bodies)):
+        z = bodies[f"body{k + 1} z [m]"][keep]
+        half = 0.5 * shape.size[1] if shape.kind == "box" else 0.5 * shape.size[0]
+        draft = level - (z.mean() - half)
+        expected = archimedes_draft(shape, body.mass, setup.case.fluid.rho0)
+        out.append({"body": body.name, "draft": float(draft), "archimedes": float(expected),
+                    "relative_error": float(draft / expected - 1.0),
+                    "heave_range_mm": float(1000 * (z.max() - z.min())),
+                    "max_roll_deg": float(np.abs(bodies[f"body{k + 1} theta [deg]"][keep]).max()),
+                    "still_level": level})
+    return out
+
+
+def run_validation(out, overrides=(), end_time: float = 3.0, threads=None) -> dict:
+    """Run the two bodies to ``end_time`` and compare their drafts over its second half."""
+    from ..assemble import build
+    from ..io.casefile import load_case
+    from ..runner import run_case
+
+    case = load_case(CASE, TWO_BODIES + list(overrides))
+    summary = run_case(case, out=out, end_time=end_time, threads=threads, overwrite=True)
+    result = {"bodies": analyse(out, build(case), 0.5 * end_time), "dx": case.resolution.dx,
+              "end_time": end_time, "wall_time_s": summary.wall_time,
+              "particles": summary.particles}
+    (Path(out) / "floating_validation.json").write_text(json.dumps(result, indent=2) + "\n")
+    return result
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", default="runs/floating_validation")
+    ap.add_argument("--end-time", type=float, default=3.0)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--threads", type=int, default=None)
+    a = ap.parse_args(argv)
+    r = run_validation(a.out, a.set, a.end_time, a.threads)
+    for b in r["bodies"]:
+        print(f"{b['body']}: draft {b['draft']:.4f} m, Archimedes {b['archimedes']:.4f} m "
+              f"({100 * b['relative_error']:+.2f} %), heave range {b['heave_range_mm']:.1f} mm "
+              f"over t = {0.5 * r['end_time']:g} .. {r['end_time']:g} s (dx = {r['dx']:g} m)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,148 @@
+"""Floating rigid bodies (issue 24): the bodies' particles, mass, inertia and ghosts; the rigid
+motion's update; the fluid's force on a body as the exact reaction of the pair loop's terms; the
+case keys and their refusals; a short run with its record and a bit-identical restart. The
+Archimedes draft is the slow tests/test_validation_floating.py."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pysphysics.assemble import archimedes_draft, build
+from pysphysics.bodies import FloatingBody
+from pysphysics.cases.bodies import BodyShape, body_particles, ghost_points, remove_displaced
+from pysphysics.io.casefile import CaseError, load_case
+from pysphysics.io.gauges import BODIES_FILE, read_gauges
+from pysphysics.particles import MOTION_ID
+from pysphysics.runner import run_case
+
+DX = 0.01
+
+
+def floating(repo, *extra):
+    return load_case(repo / "cases" / "floating_box_2d.toml",
+                     ["resolution.dx=0.02", "still_water.tank_length=1.0", "floating.centre_x=[0.5]",
+                      "gauges.surface_x=[0.25, 0.75]",
+                      *extra])
+
+
+@pytest.mark.parametrize("kind, size", [("box", (0.2, 0.1)), ("cylinder", (0.16, 0.16))])
+def test_a_body_is_its_surface_layers(kind, size):
+    shape = BodyShape(kind, (0.5, 0.4), size)
+    pts = body_particles(shape, DX, 4)
+    d = shape.signed_distance(pts)
+    assert np.all(d < 0) and np.all(d > -4 * DX - 1e-12)  # inside, within 4 layers of the surface
+    np.testing.assert_allclose(pts.mean(axis=0), shape.centre, atol=1e-3 * DX)
+    # every ghost is the particle mirrored through the surface: outside, the midpoint on it
+    g = ghost_points(shape, pts)
+    assert np.all(shape.signed_distance(g) >= -d - 1e-9)
+    np.testing.assert_allclose(shape.signed_distance(0.5 * (g + pts)), 0.0, atol=1e-9)
+    if kind == "box":  # 20 x 10 lattice points less the 12 x 2 hollow inside
+        assert len(pts) == 200 - 24
+        assert shape.inertia(10.0) == pytest.approx(10.0 * (0.04 + 0.01) / 12)
+    else:
+        assert shape.inertia(10.0) == pytest.approx(0.5 * 10.0 * 0.08 ** 2)
+
+
+def test_the_water_a_body_displaces_is_removed():
+    shape = BodyShape("box", (0.5, 0.4), (0.2, 0.1))
+    x, z = np.meshgrid((np.arange(100) + 0.5) * DX, (np.arange(45) + 0.5) * DX, indexing="ij")
+    fluid = np.stack([x.ravel(), z.ravel()], axis=1)
+    kept = remove_displaced(fluid, [shape], DX)
+    # the box spans z = 0.35 .. 0.45: 20 columns of the 10 rows in it are gone
+    assert len(fluid) - len(kept) == 20 * 10
+    assert np.all(shape.signed_distance(kept) >= 0.5 * DX - 1e-12)
+
+
+def test_archimedes_draft():
+    box = BodyShape("box", (0, 0), (0.2, 0.1))
+    assert archimedes_draft(box, 500 * box.area, 1000.0) == pytest.approx(0.05)
+    cyl = BodyShape("cylinder", (0, 0), (0.2, 0.2))
+    assert archimedes_draft(cyl, 500 * cyl.area, 1000.0) == pytest.approx(0.1, rel=1e-9)
+    assert math.isnan(archimedes_draft(box, 2000 * box.area, 1000.0))  # it sinks
+
+
+def test_constant_loads_give_uniformly_accelerated_motion():
+    body = FloatingBody("b", 0, centre=np.array([0.3, 0.2]), mass=2.0, inertia=0.5,
+                        gravity=np.array([0.0, -9.81]))
+    body.velocity = np.array([0.1, 0.0])
+    body.omega = 0.2
+    body.begin_step(1.0)
+    body.set_loads(np.array([1.0, 20.0]), 0.25)
+    ref = np.array([[0.4, 0.3], [0.2, 0.25]])  # two particles at rest, (dim, m)
+    pos, vel = body.place(ref, 1.5)
+    tau = 0.5
+    a = np.array([1.0 / 2.0, 20.0 / 2.0 - 9.81])
+    np.testing.assert_allclose(body.position, [0.3, 0.2] + np.array([0.1, 0]) * tau + 0.5 * a * tau**2)
+    assert body.angle == pytest.approx(0.2 * tau + 0.5 * 0.5 * tau**2)
+    # the particles: rotated about the centre and carried with it; velocity = V + omega x r
+    arm = pos - body.position[:, None]
+    np.testing.assert_allclose(np.linalg.norm(arm, axis=0),
+                               np.linalg.norm(ref - body.centre[:, None], axis=0))
+    np.testing.assert_allclose(vel[0], body.velocity[0] + body.omega * arm[1])
+    np.testing.assert_allclose(vel[1], body.velocity[1] - body.omega * arm[0])
+    # a body free only to heave keeps its x and its angle
+    heave = FloatingBody("h", 0, centre=np.array([0.3, 0.2]), mass=2.0, inertia=0.5, free="z")
+    heave.begin_step(0.0)
+    heave.set_loads(np.array([5.0, 0.0]), 3.0)
+    heave.advance(0.3)
+    assert heave.position[0] == 0.3 and heave.angle == 0.0 and heave.position[1] < 0.2
+
+
+def test_the_force_on_the_body_is_the_reaction_of_the_pair_loop(repo):
+    """sum over the fluid of m_i times the acceleration the body's particles give it is minus the
+    force the body pass finds: momentum is conserved between fluid and body."""
+    setup = build(floating(repo, "floating.centre_z=[0.41]"))
+    sim = setup.simulation
+    p = sim.particles
+    # a disturbed state: the fluid moving, so the viscous term is in the balance too
+    rng = np.random.default_rng(4)
+    p.vel[:, : p.n_fluid] = rng.normal(0, 0.05, (2, p.n_fluid))
+    sim.evaluate_rates()
+    body = setup.bodies.bodies[0]
+    with_body = sim.acc[:, : p.n_fluid].copy()
+    own = p.extras[MOTION_ID] == body.motion_id
+    saved = p.mass.copy()
+    p.mass[own] = 0.0  # the body's particles contribute nothing to the fluid
+    sim.backend.pair_rates(sim)
+    p.mass[:] = saved
+    reaction = (p.mass[: p.n_fluid] * (with_body - sim.acc[:, : p.n_fluid])).sum(axis=1)
+    assert np.abs(body.fluid_force).max() > 10.0  # the water carries the body
+    np.testing.assert_allclose(body.fluid_force, -reaction, rtol=1e-9, atol=1e-9)
+
+
+def test_a_short_run_records_the_body_and_restarts_bit_for_bit(repo, tmp_path):
+    case = floating(repo, "gauges.interval=0.005", "output.interval=0.02")
+    straight = tmp_path / "straight"
+    run_case(case, out=straight, end_time=0.04)
+    first = tmp_path / "restarted"
+    run_case(case, out=first, end_time=0.02)
+    run_case(case, out=first, end_time=0.04, restart=first)
+    a = read_gauges(straight / "gauges" / BODIES_FILE)
+    b = read_gauges(first / "gauges" / BODIES_FILE)
+    np.testing.assert_array_equal(a.time, b.time)
+    for name in a.columns:
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+    z = a["body1 z [m]"]
+    assert z[-1] < z[0]  # released 2 cm high, it falls
+    assert a["body1 Fz [N/m]"][-1] > 0  # the water pushes it up
+
+
+@pytest.mark.parametrize("keys, words", [
+    (["case.dimensions=3"], ["2D", "case.dimensions"]),
+    (["floating.centre_z=[0.42, 0.3]"], ["floating.centre_z", "2 value(s)", "1 bodies"]),
+    (["floating.centre_x=[0.05]"], ["inside the tank", "wall layers"]),
+    (["floating.density=[-5.0]"], ["floating.density", "positive"]),
+    (["floating.size_z=[0.01]"], ["floating.size_z", "2 particle"]),
+    (["floating.shapes=\"box box\"", "floating.centre_x=[0.9, 1.0]", "floating.centre_z=[0.42, 0.42]",
+      "floating.size_x=[0.2, 0.2]", "floating.size_z=[0.1, 0.1]", "floating.density=[500.0, 500.0]",
+      "floating.free=\"\""],
+     ["overlap"]),
+    (["floating.shapes=\"sphere\""], ["floating.shapes", "box and cylinder"]),
+    (["floating.free=\"xy\""], ["floating.free"]),
+])
+def test_bad_floating_bodies_are_refused_with_the_key(repo, keys, words):
+    with pytest.raises(CaseError) as e:
+        load_case(repo / "cases" / "floating_box_2d.toml", keys)
+    for w in words:
+        assert w in str(e.value)
