@@ -136,8 +136,9 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
     motions = None
     bodies = [FloatingBody(name=f"body {k + 1} ({s.kind})", motion_id=k + (motion is not None),
                            centre=np.array(s.centre), mass=m, inertia=i, free=f,
-                           gravity=np.array([0.0, -case.fluid.gravity]))
-              for k, (s, m, i, f) in enumerate(zip(shapes, *body_properties(case, shapes)))]
+                           gravity=np.array([0.0, -case.fluid.gravity]), spring=sp, hinge=hg)
+              for k, (s, m, i, f, sp, hg) in enumerate(zip(shapes, *body_properties(case, shapes),
+                                                           *body_constraints(case, shapes)))]
     if motion is not None or bodies:
         motions = MovingBoundaries(([motion] if motion is not None else []) + bodies)
         MovingBoundaries.tag(particles, scene.boundary_motion)
@@ -227,6 +228,10 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
             {"name": bd.name, "centre": [float(v) for v in bd.centre], "size": list(s.size),
              "mass": bd.mass, "inertia": bd.inertia, "free": bd.free,
              "particles": int(np.count_nonzero(scene.boundary_motion == bd.motion_id)),
+             "spring": None if bd.spring is None else {
+                 "stiffness": bd.spring[0], "anchor": [float(v) for v in bd.spring[1]],
+                 "rest_length": bd.spring[2]},
+             "hinge": None if bd.hinge is None else [float(v) for v in bd.hinge],
              "draft_archimedes": archimedes_draft(s, bd.mass, fl.rho0)}
             for s, bd in zip(shapes, bodies)]
     setup = Setup(case, scene, particles, scheme, sim, derived, tank_motion=moving_tank,
@@ -261,6 +266,22 @@ def body_properties(case, shapes) -> tuple[list, list, list]:
     inertias = [i if i > 0 else s.inertia(m) for i, m, s in zip(given_inertia, masses, shapes)]
     free = fl.free.split() or ["xzr"] * n
     return masses, inertias, free
+
+
+def body_constraints(case, shapes) -> tuple[list, list]:
+    """(springs, hinges) of the bodies: (k, anchor, rest length) or None, a point or None."""
+    fl = case.floating
+    n = len(shapes)
+    springs, hinges = [None] * n, [None] * n
+    for k, s in enumerate(shapes):
+        if fl.spring_stiffness and fl.spring_stiffness[k] > 0:
+            anchor = np.array([fl.spring_anchor_x[k], fl.spring_anchor_z[k]])
+            rest = (fl.spring_length[k] if fl.spring_length
+                    else float(np.hypot(*(np.asarray(s.centre) - anchor))))
+            springs[k] = (float(fl.spring_stiffness[k]), anchor, float(rest))
+        if fl.hinge_x:
+            hinges[k] = np.array([fl.hinge_x[k], fl.hinge_z[k]])
+    return springs, hinges
 
 
 def archimedes_draft(shape, mass: float, rho0: float) -> float:
@@ -365,7 +386,13 @@ def describe(setup: Setup) -> str:
     for body in d.get("floating_bodies", ()):
         lines.append(f"floating body    {body['name']}: {body['particles']} particles, mass "
                      f"{body['mass']:.4g} kg/m, inertia {body['inertia']:.4g} kg m^2/m, free in "
-                     f"{body['free']}; Archimedes draft {body['draft_archimedes']:.4g} m")
+                     f"{body['free'] if body['hinge'] is None else 'r about the hinge'}; "
+                     f"Archimedes draft {body['draft_archimedes']:.4g} m"
+                     + (f"; spring k = {body['spring']['stiffness']:.4g} N/m to "
+                        f"({body['spring']['anchor'][0]:.4g}, {body['spring']['anchor'][1]:.4g}) m, "
+                        f"rest length {body['spring']['rest_length']:.4g} m" if body["spring"] else "")
+                     + (f"; hinge at ({body['hinge'][0]:.4g}, {body['hinge'][1]:.4g}) m"
+                        if body["hinge"] else ""))
     tm = d.get("tank_motion")
     if tm:
         parts = []

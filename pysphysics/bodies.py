@@ -119,7 +119,13 @@ class FloatingBody:
     ``motion_id``: the motion index its particles carry (``particles.extras[MOTION_ID]``);
     ``free``: the degrees of freedom it moves in (letters of ``DEGREES``); ``centre``: the centre
     of mass at rest (m); ``mass`` (kg, per m of width in 2D) and ``inertia`` (kg m^2, per m) about
-    the centre."""
+    the centre.
+
+    Constraints: a ``spring`` (stiffness k in N/m per m of width, anchor point a, rest length
+    L0) pulls the centre of mass with F = -k (L - L0) (x_c - a) / L, L = |x_c - a| (a mooring
+    line as a linear spring); a ``hinge`` point p makes the body turn about p only, a pendulum:
+    (I + M |x_c - p|^2) d omega/dt = T_p, the torque of the fluid, gravity and the spring about p,
+    and x_c = p + R(theta) (x_c,0 - p)."""
 
     name: str
     motion_id: int
@@ -139,6 +145,8 @@ class FloatingBody:
     acceleration: np.ndarray = None
     angular_acceleration: float = 0.0
     loads_known: bool = False  # False until the first evaluation (the force is then unknown)
+    spring: tuple | None = None  # (k N/m, anchor (2,) m, rest length m), or None
+    hinge: np.ndarray | None = None  # (2,) m, or None
 
     def __post_init__(self):
         self.centre = np.asarray(self.centre, dtype=float)
@@ -153,7 +161,22 @@ class FloatingBody:
             self.acceleration = np.zeros_like(self.centre)
         self._mask = np.array([c in self.free for c in "xz"], dtype=float)
         self._turns = "r" in self.free
+        if self.hinge is not None:  # a hinge leaves the rotation about it, nothing else
+            self.hinge = np.asarray(self.hinge, dtype=float)
+            self._mask[:] = 0.0
+            self._turns = True
         self._start = None
+
+    def spring_force(self) -> np.ndarray:
+        """The spring's force on the centre of mass at the present position (N per m)."""
+        if self.spring is None:
+            return np.zeros_like(self.position)
+        k, anchor, rest = self.spring
+        d = self.position - np.asarray(anchor, dtype=float)
+        length = float(np.hypot(*d))
+        if length == 0.0:
+            return np.zeros_like(d)
+        return -k * (length - rest) * d / length
 
     # --- the integrators' protocol: place(ref, t) of a motion --------------------------------
     def begin_step(self, t: float) -> None:
@@ -165,8 +188,16 @@ class FloatingBody:
         self.fluid_force = np.asarray(force, dtype=float)
         self.torque = float(torque)
         self.loads_known = True
-        self.acceleration = (self.fluid_force / self.mass + self.gravity) * self._mask
-        self.angular_acceleration = self.torque / self.inertia if self._turns else 0.0
+        external = self.spring_force() + self.mass * self.gravity
+        self.acceleration = ((self.fluid_force + external) / self.mass) * self._mask
+        if self.hinge is None:
+            self.angular_acceleration = self.torque / self.inertia if self._turns else 0.0
+            return
+        # about the hinge: the torque of the total force at the centre added, the inertia moved
+        arm = self.position - self.hinge
+        total = self.fluid_force + external
+        torque = self.torque + arm[-1] * total[0] - arm[0] * total[-1]
+        self.angular_acceleration = torque / (self.inertia + self.mass * float(arm @ arm))
 
     def advance(self, t: float) -> None:
         """The state at time t within the step in progress (module docstring)."""
@@ -178,6 +209,12 @@ class FloatingBody:
         self.position = x0 + 0.5 * tau * (v0 + self.velocity)
         self.omega = om0 + tau * self.angular_acceleration
         self.angle = th0 + 0.5 * tau * (om0 + self.omega)
+        if self.hinge is not None:  # the centre on its circle about the hinge
+            c, s = math.cos(self.angle), math.sin(self.angle)
+            ax, az = self.centre - self.hinge
+            arm = np.array([ax * c + az * s, -ax * s + az * c])
+            self.position = self.hinge + arm
+            self.velocity = self.omega * np.array([arm[1], -arm[0]])
 
     def place(self, ref, t):
         """Positions and velocities of the particles with rest positions ``ref`` (dim, m) at t."""

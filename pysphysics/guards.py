@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numba import njit, prange
@@ -509,6 +509,15 @@ def diagnose_penetration(m: _Measure, b: Bounds, face=None) -> tuple[str, list[s
     return "; ".join(parts), causes
 
 
+def _in_tank_frame(m: _Measure, frame) -> _Measure:
+    """A moving tank's measurement with the positions in its frame, where its walls are those of
+    the bounds (the domain box stays inertial: the escape diagnosis keeps them as they are)."""
+    pos0 = None
+    if m.pos0 is not None and m.start is not None:
+        pos0 = frame.to_tank(m.pos0, m.start[0])
+    return replace(m, pos=frame.to_tank(m.pos, m.time), pos0=pos0)
+
+
 def _diagnosis(kind: str, sim, guards: "Guards", idx) -> tuple[str, list[str]]:
     """The measurement and causes of one failure; never raises (a failed measurement is reported
     as such, with the generic causes)."""
@@ -516,6 +525,8 @@ def _diagnosis(kind: str, sim, guards: "Guards", idx) -> tuple[str, list[str]]:
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN slices of a blown-up state
             m = _measure(sim, 2.0 * guards.bounds.tolerance, idx)
+            if guards.frame is not None and kind != "escaped":
+                m = _in_tank_frame(m, guards.frame)
             face = guards._face if guards.paddle is not None else None
             if kind == "density":
                 return diagnose_density(m, guards.density_band, guards.bounds, face)

@@ -27,15 +27,23 @@ from .rundir import environment_info
 
 
 class ParticleOutput:
-    """Observer: one VTU per output time plus the PVD collection (rewritten after each frame)."""
+    """Observer: one VTU per output time plus the PVD collection (rewritten after each frame);
+    with floating bodies (``bodies``, :class:`pysphysics.bodies.FloatingBodies`) also their own
+    series, ``bodies.pvd`` + ``bodies/bodies_NNNNN.vtu``: the bodies' particles with ``Body`` (1, 2,
+    ... in the order of ``[floating]``), ``Velocity`` and ``Pressure``."""
 
-    def __init__(self, run_dir: Path, restart_time: float | None = None):
+    def __init__(self, run_dir: Path, restart_time: float | None = None, bodies=None):
         from .io.vtk_output import ParticleSeriesWriter
 
-        if restart_time is None:
-            self.writer = ParticleSeriesWriter(run_dir)
-        else:
-            self.writer = ParticleSeriesWriter.reopen(run_dir, restart_time=restart_time)
+        def series(name, subdir):
+            if restart_time is None:
+                return ParticleSeriesWriter(run_dir, name, subdir=subdir)
+            return ParticleSeriesWriter.reopen(run_dir, name, restart_time=restart_time,
+                                               subdir=subdir)
+
+        self.writer = series("particles", "particles")
+        self.bodies = bodies
+        self.body_writer = series("bodies", "bodies") if bodies is not None else None
 
     def frame(self, sim):
         p = sim.particles
@@ -45,6 +53,17 @@ class ParticleOutput:
             "Velocity": p.vel.T, "Pressure": sim.pressure, "Density": p.rho, "Mass": p.mass,
             "Type": p.kind, "Id": p.pid,
         })
+        if self.body_writer is not None:
+            from .particles import MOTION_ID
+
+            ids = p.extras[MOTION_ID]
+            number = np.zeros(p.n, dtype=np.int32)
+            for k, body in enumerate(self.bodies.bodies):
+                number[ids == body.motion_id] = k + 1
+            idx = np.flatnonzero(number)
+            self.body_writer.write(sim.time, p.pos[:, idx].T, {
+                "Velocity": p.vel[:, idx].T, "Pressure": sim.pressure[idx], "Body": number[idx],
+                "Id": p.pid[idx]})
 
     def on_output(self, sim):
         self.frame(sim)

@@ -160,7 +160,8 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
             else:
                 log.write(f"pysphysics {__version__} run of {case.source or '<case>'}")
             log.write(describe(setup))
-            output = ParticleOutput(run_dir, restart_time=sim.time if restart is not None else None)
+            output = ParticleOutput(run_dir, restart_time=sim.time if restart is not None else None,
+                                    bodies=setup.bodies)
             last = output.writer.last_time
             if last is None or last < sim.time:
                 # the initial state, t = 0; on a restart, the checkpoint's state when its frame is

@@ -126,6 +126,19 @@ def test_a_short_run_records_the_body_and_restarts_bit_for_bit(repo, tmp_path):
     z = a["body1 z [m]"]
     assert z[-1] < z[0]  # released 2 cm high, it falls
     assert a["body1 Fz [N/m]"][-1] > 0  # the water pushes it up
+    assert np.isnan(a["body1 Fz [N/m]"][0])  # the initial row: no force evaluated yet
+    # the bodies' own series beside the particles', restarted as they are
+    from pysphysics.io.vtk_output import read_pvd
+    from pysphysics.post.results import read_frame
+
+    for run in (straight, first):
+        frames = read_pvd(run / "bodies.pvd")
+        assert [t for t, _ in frames] == [t for t, _ in read_pvd(run / "particles.pvd")]
+    last = read_frame(frames[-1][1])
+    setup = build(case)
+    n_body = setup.derived["floating_bodies"][0]["particles"]
+    assert len(last.points) == n_body and set(np.unique(last["Body"])) == {1}
+    np.testing.assert_allclose(last.points[:, -1].mean(), b["body1 z [m]"][-1], atol=1e-6)
 
 
 @pytest.mark.parametrize("keys, words", [
@@ -140,9 +153,57 @@ def test_a_short_run_records_the_body_and_restarts_bit_for_bit(repo, tmp_path):
      ["overlap"]),
     (["floating.shapes=\"sphere\""], ["floating.shapes", "box and cylinder"]),
     (["floating.free=\"xy\""], ["floating.free"]),
+    (["floating.spring_stiffness=[10.0]"], ["floating.spring_anchor_x", "one value per body"]),
+    (["floating.hinge_x=[1.0]"], ["floating.hinge_z", "one value per body"]),
 ])
 def test_bad_floating_bodies_are_refused_with_the_key(repo, keys, words):
     with pytest.raises(CaseError) as e:
         load_case(repo / "cases" / "floating_box_2d.toml", keys)
     for w in words:
         assert w in str(e.value)
+
+
+def symplectic_free_motion(body, dt, steps):
+    """The body's centre and angle under its own constraints and gravity, no fluid, advanced
+    as the symplectic integrator places it (loads at n, the half step, loads at n + 1/2)."""
+    t, zs, angles = 0.0, [], []
+    for _ in range(steps):
+        body.begin_step(t)
+        body.set_loads(np.zeros(2), 0.0)
+        body.advance(t + 0.5 * dt)
+        body.set_loads(np.zeros(2), 0.0)
+        t += dt
+        body.advance(t)
+        zs.append(body.position[1])
+        angles.append(body.angle)
+    return np.arange(1, steps + 1) * dt, np.array(zs), np.array(angles)
+
+
+def period_of(t, y):
+    y = y - 0.5 * (y.max() + y.min())
+    i = np.flatnonzero(np.signbit(y[:-1]) != np.signbit(y[1:]))
+    crossings = t[i] - y[i] * (t[i + 1] - t[i]) / (y[i + 1] - y[i])
+    return 2 * np.diff(crossings).mean()
+
+
+def test_a_body_on_a_spring_oscillates_at_sqrt_k_over_m():
+    k, mass = 1000.0, 10.0  # the weight stretches it by M g / k = 0.1 m of its 0.5 m
+    body = FloatingBody("moored", 0, centre=np.array([1.0, 0.5]), mass=mass, inertia=0.1,
+                        spring=(k, np.array([1.0, 0.0]), 0.5))  # released at the rest length
+    t, z, _ = symplectic_free_motion(body, 1e-3, 3000)
+    assert period_of(t, z) == pytest.approx(2 * math.pi * math.sqrt(mass / k), rel=1e-3)
+    # about the equilibrium where the spring carries the weight: z = 0.5 - M g / k
+    assert 0.5 * (z.max() + z.min()) == pytest.approx(0.5 - mass * 9.81 / k, abs=1e-4)
+
+
+def test_a_hinged_body_swings_as_a_pendulum():
+    mass, inertia, arm = 10.0, 0.04167, 0.2
+    body = FloatingBody("flap", 0, centre=np.array([1.0, 0.4]), mass=mass, inertia=inertia,
+                        hinge=np.array([1.0, 0.4 + arm]))
+    body.omega = 0.05  # a small swing
+    t, z, angle = symplectic_free_motion(body, 1e-3, 4000)
+    expected = 2 * math.pi * math.sqrt((inertia + mass * arm**2) / (mass * 9.81 * arm))
+    assert period_of(t, angle) == pytest.approx(expected, rel=2e-3)
+    # the centre stays on its circle about the hinge
+    x_c = body.position
+    assert np.hypot(*(x_c - body.hinge)) == pytest.approx(arm, rel=1e-12)

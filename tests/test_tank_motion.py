@@ -137,8 +137,11 @@ def test_the_guards_check_the_walls_in_the_tank_frame(repo):
     p = sim.particles
     right = int(np.argmax(p.extras[MOTION_REF][0, : p.n_fluid]))
     p.pos[:, right] = setup.tank_motion.place(np.array([[1.05], [0.2]]), 0.5)[0][:, 0]
-    with pytest.raises(GuardFailure, match="crossed a wall"):
+    with pytest.raises(GuardFailure, match="crossed a wall") as e:
         sim.guards.check(sim)
+    # the diagnosis measures it in the tank's frame: 5 cm behind the right wall (against the
+    # walls at rest the rolled water would read 117 particles up to 0.176 m behind them)
+    assert "right wall" in str(e.value) and "0.05" in str(e.value), str(e.value)
 
 
 def values(series):

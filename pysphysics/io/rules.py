@@ -345,6 +345,20 @@ def rule_floating(v) -> None:
                    f"body (0 = computed) or none", f"floating.{name}")
         if any(m < 0 for m in v[f"floating.{name}"]):
             v.fail(f"{v.ref(f'floating.{name}')} must not be negative", f"floating.{name}")
+    for group in (("spring_stiffness", "spring_anchor_x", "spring_anchor_z"),
+                  ("spring_length",), ("hinge_x", "hinge_z")):
+        counts = {name: len(v[f"floating.{name}"]) for name in group}
+        if any(c not in (0, n) for c in counts.values()) or len(set(counts.values())) > 1:
+            keys = [f"floating.{name}" for name in group]
+            v.fail(f"{', '.join(v.ref(k) for k in keys)}: give one value per body ({n}) in "
+                   f"{'each' if len(group) > 1 else 'it'}, or none", *keys)
+    if v["floating.spring_length"] and not v["floating.spring_stiffness"]:
+        v.fail(f"{v.ref('floating.spring_length')} needs springs: floating.spring_stiffness and "
+               f"their anchors", "floating.spring_length", "floating.spring_stiffness")
+    if any(k < 0 for k in v["floating.spring_stiffness"]) or any(
+            L < 0 for L in v["floating.spring_length"]):
+        v.fail(f"{v.ref('floating.spring_stiffness')} and floating.spring_length must not be "
+               f"negative", "floating.spring_stiffness", "floating.spring_length")
     free = v["floating.free"].split()
     if free and len(free) != n:
         v.fail(f"{v.ref('floating.free')} has {len(free)} word(s) for {n} bodies: one per body",

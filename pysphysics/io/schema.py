@@ -194,6 +194,15 @@ SCHEMA = section(
             "heaves); \"\" = all free",
             pattern=r"\s*([xzr]+(\s+[xzr]+)*)?\s*",
             pattern_doc="words of the letters x, z and r separated by spaces"),
+        key("spring_stiffness", FloatVector(), (), "N/m", "a linear spring (a mooring line) on each "
+            "body's centre of mass, stiffness per m of width, 0 = none; [] = no springs"),
+        key("spring_anchor_x", FloatVector(), (), "m", "x of each spring's fixed end"),
+        key("spring_anchor_z", FloatVector(), (), "m", "z of each spring's fixed end"),
+        key("spring_length", FloatVector(), (), "m", "each spring's rest length; [] = the "
+            "distance from its anchor to the body's centre at the start (no force at the start)"),
+        key("hinge_x", FloatVector(), (), "m", "x of a hinge for each body: the body then only turns "
+            "about it (a flap-type wave energy converter, a pendulum); [] = no hinges"),
+        key("hinge_z", FloatVector(), (), "m", "z of each body's hinge"),
         rules=[rule_floating],
     ),
     section(
