@@ -19,11 +19,11 @@ import numpy as np
 
 from .boundaries.damping import DampingZone
 from .boundaries.models import BOUNDARY_MODELS
-from .bodies import FloatingBodies, FloatingBody
+from .bodies import FloatingBodies, FloatingBody, FloatingBody3D
 from .boundaries.motion import MovingBoundaries, tank_motion
 from .boundaries.wavemakers import wavemaker
 from .cases import GENERATORS
-from .cases.bodies import BodyShape, body_particles, ghost_points, remove_displaced, snapped
+from .cases.bodies import body_particles, ghost_points, remove_displaced, shapes_from, snapped
 from .cases.geometry import distance_to_box
 from .derived import HEADROOM, particle_mass, smoothing_length, wall_layers
 from .eos import hydrostatic_density, speed_of_sound, tait_b
@@ -134,9 +134,12 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
     particles = ParticleSet.from_blocks(scene.fluid, scene.boundary, rho_fluid, rho_wall,
                                         mass)
     motions = None
-    bodies = [FloatingBody(name=f"body {k + 1} ({s.kind})", motion_id=k + (motion is not None),
-                           centre=np.array(s.centre), mass=m, inertia=i, free=f,
-                           gravity=np.array([0.0, -case.fluid.gravity]), spring=sp, hinge=hg)
+    body_class = FloatingBody if dim == 2 else FloatingBody3D
+    down = np.zeros(dim)
+    down[-1] = -case.fluid.gravity
+    bodies = [body_class(name=f"body {k + 1} ({s.kind})", motion_id=k + (motion is not None),
+                         centre=np.array(s.centre), mass=m, inertia=i, free=f, gravity=down,
+                         spring=sp, hinge=hg)
               for k, (s, m, i, f, sp, hg) in enumerate(zip(shapes, *body_properties(case, shapes),
                                                            *body_constraints(case, shapes)))]
     if motion is not None or bodies:
@@ -226,7 +229,7 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
     if bodies:
         derived["floating_bodies"] = [
             {"name": bd.name, "centre": [float(v) for v in bd.centre], "size": list(s.size),
-             "mass": bd.mass, "inertia": bd.inertia, "free": bd.free,
+             "mass": bd.mass, "inertia": np.asarray(bd.inertia).tolist(), "free": bd.free,
              "particles": int(np.count_nonzero(scene.boundary_motion == bd.motion_id)),
              "spring": None if bd.spring is None else {
                  "stiffness": bd.spring[0], "anchor": [float(v) for v in bd.spring[1]],
@@ -246,14 +249,8 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
 
 def body_shapes(case) -> list:
     """The case's floating bodies' shapes (``[floating]``), sides snapped to the lattice."""
-    fl = case.floating
-    out = []
-    for k, kind in enumerate(fl.shapes.split()):
-        d = fl.size_x[k]
-        size = (d, fl.size_z[k]) if kind == "box" else (d, d)
-        out.append(snapped(BodyShape(kind, (fl.centre_x[k], fl.centre_z[k]), size),
-                           case.resolution.dx))
-    return out
+    shapes = shapes_from(lambda key: getattr(case.floating, key), case.case.dimensions)
+    return [snapped(s, case.resolution.dx) for s in shapes]
 
 
 def body_properties(case, shapes) -> tuple[list, list, list]:
@@ -262,9 +259,9 @@ def body_properties(case, shapes) -> tuple[list, list, list]:
     n = len(shapes)
     given_mass = list(fl.mass) or [0.0] * n
     given_inertia = list(fl.inertia) or [0.0] * n
-    masses = [m if m > 0 else rho * s.area for m, rho, s in zip(given_mass, fl.density, shapes)]
+    masses = [m if m > 0 else rho * s.volume for m, rho, s in zip(given_mass, fl.density, shapes)]
     inertias = [i if i > 0 else s.inertia(m) for i, m, s in zip(given_inertia, masses, shapes)]
-    free = fl.free.split() or ["xzr"] * n
+    free = fl.free.split() or ["xzr" if case.case.dimensions == 2 else "xyzr"] * n
     return masses, inertias, free
 
 
@@ -285,23 +282,26 @@ def body_constraints(case, shapes) -> tuple[list, list]:
 
 
 def archimedes_draft(shape, mass: float, rho0: float) -> float:
-    """The draft (m) at which a body upright in still water displaces its own mass: M / (rho0 a)
-    for a box of width a; for a cylinder the depth of the circular segment of area M / rho0
-    (bisection). NaN when it sinks."""
-    area = mass / rho0
-    if area >= shape.area:
+    """The draft (m) at which a body upright in still water displaces its own mass M / rho0: for a
+    box that volume over its waterplane area; for a cylinder (2D) the depth of the circular
+    segment, for a sphere of the spherical cap, of that volume (bisection). NaN when it sinks."""
+    displaced = mass / rho0
+    if displaced >= shape.volume:
         return math.nan
     if shape.kind == "box":
-        return area / shape.size[0]
-    r = 0.5 * shape.size[0]
+        return displaced / float(np.prod(shape.size[: shape.dim - 1]))
+    r = shape.radius
+
+    def submerged(d):
+        if shape.dim == 2:
+            theta = 2 * math.acos(1 - d / r)
+            return 0.5 * r * r * (theta - math.sin(theta))
+        return math.pi * d * d * (3 * r - d) / 3.0
+
     lo, hi = 0.0, 2 * r
     for _ in range(60):
         d = 0.5 * (lo + hi)
-        theta = 2 * math.acos(1 - d / r)
-        if 0.5 * r * r * (theta - math.sin(theta)) < area:
-            lo = d
-        else:
-            hi = d
+        lo, hi = (d, hi) if submerged(d) < displaced else (lo, d)
     return 0.5 * (lo + hi)
 
 
@@ -384,8 +384,12 @@ def describe(setup: Setup) -> str:
     elif w:
         lines.append(f"wavemaker        {w['paddle']} driven by a motion file")
     for body in d.get("floating_bodies", ()):
+        per = " per m" if len(d["cells"]) == 2 else ""
+        inertia = body["inertia"]
+        inertia = (f"{inertia:.4g}" if np.ndim(inertia) == 0
+                   else "(" + ", ".join(f"{v:.4g}" for v in inertia) + ")")
         lines.append(f"floating body    {body['name']}: {body['particles']} particles, mass "
-                     f"{body['mass']:.4g} kg/m, inertia {body['inertia']:.4g} kg m^2/m, free in "
+                     f"{body['mass']:.4g} kg{per}, inertia {inertia} kg m^2{per}, free in "
                      f"{body['free'] if body['hinge'] is None else 'r about the hinge'}; "
                      f"Archimedes draft {body['draft_archimedes']:.4g} m"
                      + (f"; spring k = {body['spring']['stiffness']:.4g} N/m to "

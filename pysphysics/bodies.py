@@ -1,4 +1,5 @@
-"""Floating rigid bodies (2D): boundary particles moved by the fluid's forces on them.
+"""Floating rigid bodies (2D, and 3D in :class:`FloatingBody3D`): boundary particles moved by the
+fluid's forces on them.
 
 A body is a set of boundary particles (its surface layers, :mod:`pysphysics.cases.bodies`) that the
 fluid sees as walls: their density follows the wall model (continuity for dynamic boundaries,
@@ -245,6 +246,125 @@ class FloatingBody:
         self._start = None
 
 
+def rotation_matrix(vector) -> np.ndarray:
+    """The rotation by the angle |w| about the axis w / |w| (Rodrigues' formula), (3, 3)."""
+    w = np.asarray(vector, dtype=float)
+    angle = float(np.sqrt(w @ w))
+    if angle == 0.0:
+        return np.eye(3)
+    k = w / angle
+    cross = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * cross + (1.0 - math.cos(angle)) * cross @ cross
+
+
+def rotation_vector(rot) -> np.ndarray:
+    """The rotation vector (axis times angle, rad) of a rotation matrix: the inverse of
+    :func:`rotation_matrix` for angles below pi."""
+    angle = math.acos(min(1.0, max(-1.0, 0.5 * (np.trace(rot) - 1.0))))
+    if angle < 1e-12:
+        return np.zeros(3)
+    axis = np.array([rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]])
+    return angle * axis / (2.0 * math.sin(angle))
+
+
+@dataclass
+class FloatingBody3D(FloatingBody):
+    """A rigid body in 3D: ``inertia`` its principal moments (3,) about the body's x, y, z axes
+    at rest (kg m^2); ``rotation`` R (3, 3) the body's orientation, ``omega`` (3,) its angular
+    velocity in the inertial frame (rad/s); ``torque`` (3,) about the centre. Euler's equations
+    in the inertial frame,
+
+        d omega/dt = I_w^-1 (T - omega x I_w omega),  I_w = R diag(I) R^T,
+
+    and the same placement from the start of the step as in 2D, the rotation by
+    R = exp(tau (omega_n + omega) / 2) R_n (Rodrigues). ``free``: letters x, y, z (translations)
+    and r (all rotations). No hinge in 3D."""
+
+    rotation: np.ndarray = None
+
+    def __post_init__(self):
+        self.centre = np.asarray(self.centre, dtype=float)
+        self.gravity = np.asarray(self.gravity, dtype=float)
+        self.inertia = np.asarray(self.inertia, dtype=float).reshape(3)
+        if self.position is None:
+            self.position = self.centre.copy()
+        if self.velocity is None:
+            self.velocity = np.zeros(3)
+        if self.rotation is None:
+            self.rotation = np.eye(3)
+        self.omega = np.zeros(3) if np.ndim(self.omega) == 0 else np.asarray(self.omega, float)
+        self.fluid_force = np.zeros(3)
+        self.torque = np.zeros(3)
+        self.acceleration = np.zeros(3)
+        self.angular_acceleration = np.zeros(3)
+        if self.hinge is not None:
+            raise ValueError("hinges are 2D only")
+        self._mask = np.array([c in self.free for c in "xyz"], dtype=float)
+        self._turns = "r" in self.free
+        self._start = None
+
+    @property
+    def angle(self):
+        """The rotation vector (rad): axis times angle of the orientation."""
+        return rotation_vector(self.rotation)
+
+    @angle.setter
+    def angle(self, value):  # the dataclass default of the 2D body; the orientation is R
+        pass
+
+    def begin_step(self, t: float) -> None:
+        self._start = (t, self.position.copy(), self.velocity.copy(), self.rotation.copy(),
+                       self.omega.copy())
+
+    def set_loads(self, force, torque) -> None:
+        self.fluid_force = np.asarray(force, dtype=float)
+        self.torque = np.asarray(torque, dtype=float)
+        self.loads_known = True
+        external = self.spring_force() + self.mass * self.gravity
+        self.acceleration = ((self.fluid_force + external) / self.mass) * self._mask
+        if not self._turns:
+            self.angular_acceleration = np.zeros(3)
+            return
+        inertia_world = (self.rotation * self.inertia) @ self.rotation.T
+        gyro = np.cross(self.omega, inertia_world @ self.omega)
+        self.angular_acceleration = np.linalg.solve(inertia_world, self.torque - gyro)
+
+    def spring_force(self) -> np.ndarray:
+        if self.spring is None:
+            return np.zeros(3)
+        k, anchor, rest = self.spring
+        d = self.position - np.asarray(anchor, dtype=float)
+        length = float(np.sqrt(d @ d))
+        return np.zeros(3) if length == 0.0 else -k * (length - rest) * d / length
+
+    def advance(self, t: float) -> None:
+        if self._start is None:
+            self.begin_step(t)
+        t0, x0, v0, r0, om0 = self._start
+        tau = t - t0
+        self.velocity = v0 + tau * self.acceleration
+        self.position = x0 + 0.5 * tau * (v0 + self.velocity)
+        self.omega = om0 + tau * self.angular_acceleration
+        self.rotation = rotation_matrix(0.5 * tau * (om0 + self.omega)) @ r0
+
+    def place(self, ref, t):
+        self.advance(t)
+        arm = self.rotation @ (ref - self.centre[:, None])
+        return self.position[:, None] + arm, self.velocity[:, None] + np.cross(
+            self.omega, arm.T).T
+
+    def state(self) -> dict:
+        return {"position": self.position.tolist(), "velocity": self.velocity.tolist(),
+                "rotation": self.rotation.tolist(), "omega": self.omega.tolist()}
+
+    def restore(self, state: dict) -> None:
+        self.position = np.asarray(state["position"], dtype=float)
+        self.velocity = np.asarray(state["velocity"], dtype=float)
+        self.rotation = np.asarray(state["rotation"], dtype=float)
+        self.omega = np.asarray(state["omega"], dtype=float)
+        self._start = None
+
+
 class FloatingBodies:
     """The floating bodies of a run: the force pass after each rate evaluation, the step hooks,
     the checkpoint state and the guard that a body stays in its tank."""
@@ -283,7 +403,10 @@ class FloatingBodies:
                        float(sc.kernel_alpha), 0.01 * sc.h * sc.h, self._half_alpha,
                        self._half_beta, float(sc.nu), force)
             arm = p.pos[:, idx] - b.position[:, None]
-            torque = float(np.sum(arm[-1] * force[0] - arm[0] * force[-1]))
+            if p.dim == 2:  # about y: r_z F_x - r_x F_z
+                torque = float(np.sum(arm[-1] * force[0] - arm[0] * force[-1]))
+            else:
+                torque = np.cross(arm.T, force.T).sum(axis=0)
             b.set_loads(force.sum(axis=1), torque)
 
     def check(self, sim):
@@ -298,14 +421,16 @@ class FloatingBodies:
             idx = np.flatnonzero(ids == b.motion_id)
             x = p.pos[:, idx]
             below_top = x[-1] < hi[-1]
-            out = ((x[0] < lo[0] - tol) | (x[0] > hi[0] + tol)) & below_top | (x[-1] < lo[-1] - tol)
+            sides = np.any((x[:-1] < lo[:-1, None] - tol) | (x[:-1] > hi[:-1, None] + tol), axis=0)
+            out = sides & below_top | (x[-1] < lo[-1] - tol)
             if out.any() or not np.all(np.isfinite(x)):
                 where = f"at t = {sim.time:.6g} s, step {sim.step_count}"
                 raise GuardFailure(
                     "body", f"floating body {b.name!r} reached the tank's walls {where}: "
                     f"{int(out.sum())} of its particles are behind a wall (its centre at "
                     f"x = {b.position[0]:.4g}, z = {b.position[-1]:.4g} m, turned "
-                    f"{math.degrees(b.angle):.3g} deg)", EXIT_PARTICLES_LOST, idx[out],
+                    f"{math.degrees(float(np.linalg.norm(b.angle))):.3g} deg)",
+                    EXIT_PARTICLES_LOST, idx[out],
                     ["a body meeting a wall is not modelled (boundary particles do not "
                      "interact): a body placed too near a wall, or one the flow drives onto it, "
                      "stops the run"])

@@ -142,7 +142,7 @@ def test_a_short_run_records_the_body_and_restarts_bit_for_bit(repo, tmp_path):
 
 
 @pytest.mark.parametrize("keys, words", [
-    (["case.dimensions=3"], ["2D", "case.dimensions"]),
+    (["case.dimensions=3"], ["floating.centre_y", "give one per body"]),
     (["floating.centre_z=[0.42, 0.3]"], ["floating.centre_z", "2 value(s)", "1 bodies"]),
     (["floating.centre_x=[0.05]"], ["inside the tank", "wall layers"]),
     (["floating.density=[-5.0]"], ["floating.density", "positive"]),
@@ -207,3 +207,99 @@ def test_a_hinged_body_swings_as_a_pendulum():
     # the centre stays on its circle about the hinge
     x_c = body.position
     assert np.hypot(*(x_c - body.hinge)) == pytest.approx(arm, rel=1e-12)
+
+
+# --------------------------------------------------------------------------------------------------
+# 3D bodies
+
+def test_rotation_vectors_and_matrices_are_inverse():
+    from pysphysics.bodies import rotation_matrix, rotation_vector
+
+    w = np.array([0.3, -1.1, 0.7])
+    r = rotation_matrix(w)
+    np.testing.assert_allclose(r @ r.T, np.eye(3), atol=1e-12)
+    assert np.linalg.det(r) == pytest.approx(1.0)
+    np.testing.assert_allclose(rotation_vector(r), w, atol=1e-12)
+    # about y, the 2D convention: the top (+z) towards +x for a positive angle
+    np.testing.assert_allclose(rotation_matrix([0.0, 0.1, 0.0]) @ [0, 0, 1],
+                               [math.sin(0.1), 0.0, math.cos(0.1)], atol=1e-12)
+
+
+def test_a_free_3d_body_keeps_its_angular_momentum_and_energy():
+    """Torque-free rotation of an asymmetric top (Euler's equations): the angular momentum
+    I_w omega and the kinetic energy stay, to the scheme's second order."""
+    from pysphysics.bodies import FloatingBody3D
+
+    body = FloatingBody3D("top", 0, centre=np.zeros(3), mass=1.0, inertia=np.array([1.0, 2.0, 3.0]),
+                          gravity=np.zeros(3))
+    body.omega = np.array([0.1, 2.0, -0.1])  # near the unstable middle axis: it tumbles
+
+    def invariants():
+        iw = (body.rotation * body.inertia) @ body.rotation.T
+        return iw @ body.omega, 0.5 * body.omega @ iw @ body.omega
+
+    l0, e0 = invariants()
+    t, dt = 0.0, 1e-3
+    spin = []
+    for _ in range(5000):
+        body.begin_step(t)
+        body.set_loads(np.zeros(3), np.zeros(3))
+        body.advance(t + 0.5 * dt)
+        body.set_loads(np.zeros(3), np.zeros(3))
+        t += dt
+        body.advance(t)
+        spin.append((body.rotation.T @ body.omega)[1])  # about the body's own middle axis
+    l1, e1 = invariants()
+    np.testing.assert_allclose(l1, l0, atol=2e-3 * np.linalg.norm(l0))
+    assert e1 == pytest.approx(e0, rel=2e-3)
+    assert min(spin) < 0.0  # it tumbled: the test covers the gyroscopic term
+
+
+def floating_3d(repo, *extra):
+    return load_case(repo / "cases" / "still_water_2d.toml", [
+        "case.dimensions=3", "still_water.tank_length=0.6", "still_water.tank_width=0.32",
+        "still_water.water_depth=0.25", "still_water.tank_height=0.4", "resolution.dx=0.025",
+        "fluid.c0_coefficient=10.0", "floating.shapes=\"sphere box\"",
+        "floating.centre_x=[0.175, 0.425]", "floating.centre_y=[0.16, 0.16]",
+        "floating.centre_z=[0.26, 0.26]", "floating.size_x=[0.1, 0.1]",
+        "floating.size_y=[0.1, 0.1]", "floating.size_z=[0.1, 0.1]",
+        "floating.density=[500.0, 500.0]", *extra])
+
+
+def test_3d_bodies_build_and_the_force_is_the_reaction_of_the_pair_loop(repo):
+    setup = build(floating_3d(repo))
+    sphere, box = setup.body_shapes
+    assert sphere.kind == "sphere" and sphere.volume == pytest.approx(math.pi / 6 * 0.1**3)
+    assert archimedes_draft(sphere, 500 * sphere.volume, 1000.0) == pytest.approx(0.05)
+    assert archimedes_draft(box, 500 * box.volume, 1000.0) == pytest.approx(0.05)
+    np.testing.assert_allclose(setup.bodies.bodies[1].inertia, 500 * 1e-3 * 0.02 / 12)
+    sim = setup.simulation
+    p = sim.particles
+    p.vel[:, : p.n_fluid] = np.random.default_rng(2).normal(0, 0.05, (3, p.n_fluid))
+    sim.evaluate_rates()
+    with_bodies = sim.acc[:, : p.n_fluid].copy()
+    saved = p.mass.copy()
+    for body in setup.bodies.bodies:
+        p.mass[p.extras[MOTION_ID] == body.motion_id] = 0.0
+    sim.backend.pair_rates(sim)
+    p.mass[:] = saved
+    reaction = (p.mass[: p.n_fluid] * (with_bodies - sim.acc[:, : p.n_fluid])).sum(axis=1)
+    total = sum(b.fluid_force for b in setup.bodies.bodies)
+    assert total[2] > 1.0  # the water holds them up
+    np.testing.assert_allclose(total, -reaction, rtol=1e-9, atol=1e-9)
+    # a few steps: they move, and the record has the 3D columns
+    sim.run(0.01)
+    assert setup.bodies.bodies[0].position[2] != 0.26
+
+
+@pytest.mark.parametrize("keys, words", [
+    (["floating.shapes=\"cylinder box\""], ["cylinder is not a 3D body", "box and sphere"]),
+    (["floating.centre_y=[0.15]"], ["floating.centre_y", "1 value(s)", "2 bodies"]),
+    (["floating.centre_y=[0.03, 0.16]"], ["inside the tank", "y = 0 .. 0.32 m"]),
+    (["floating.inertia=[1.0, 1.0]"], ["floating.inertia", "principal moments"]),
+])
+def test_bad_3d_bodies_are_refused_with_the_key(repo, keys, words):
+    with pytest.raises(CaseError) as e:
+        floating_3d(repo, *keys)
+    for w in words:
+        assert w in str(e.value)

@@ -1,4 +1,5 @@
-"""Floating bodies' particles and geometry (2D): boxes and cylinders made of boundary particles.
+"""Floating bodies' particles and geometry: boxes (2D and 3D), cylinders (2D) and spheres (3D)
+made of boundary particles.
 
 A body is ``layers`` particles deep under its surface (enough to fill the kernel's support, as
 the walls), hollow inside: the fluid sees only its surface layers, and its mass and inertia come
@@ -15,45 +16,85 @@ import numpy as np
 
 from .geometry import lattice_count
 
+#: the shapes each dimension knows; a "round" shape's size is its diameter (repeated)
+SHAPES = {2: ("box", "cylinder"), 3: ("box", "sphere")}
+ROUND = ("cylinder", "sphere")
+
 
 @dataclass(frozen=True)
 class BodyShape:
-    """A body's nominal shape in the x-z plane: ``kind`` "box" (sides ``size``) or "cylinder"
-    (diameter ``size[0]``), centred at ``centre`` (m)."""
+    """A body's nominal shape: ``kind`` "box" (sides ``size``, one per axis), "cylinder" (2D, a
+    disc in the x-z plane) or "sphere" (3D), of diameter ``size[0]``, centred at ``centre``
+    (m; (x, z) in 2D, (x, y, z) in 3D)."""
 
     kind: str
     centre: tuple
     size: tuple
 
     @property
-    def area(self) -> float:
-        """Area (m^2; the volume per m of width)."""
-        if self.kind == "box":
-            return float(self.size[0] * self.size[1])
-        return math.pi * 0.25 * self.size[0] ** 2
+    def dim(self) -> int:
+        return len(self.centre)
 
-    def inertia(self, mass: float) -> float:
-        """Moment of inertia (kg m^2 per m) about the centre of a uniform body of ``mass``:
-        M (a^2 + b^2) / 12 for a box of sides a, b; M R^2 / 2 for a cylinder of radius R."""
+    @property
+    def radius(self) -> float:
+        return 0.5 * self.size[0]
+
+    @property
+    def volume(self) -> float:
+        """Volume (m^3; in 2D the area, m^2, the volume per m of width)."""
         if self.kind == "box":
-            return mass * (self.size[0] ** 2 + self.size[1] ** 2) / 12.0
-        return 0.5 * mass * (0.5 * self.size[0]) ** 2
+            return float(np.prod(self.size[: self.dim]))
+        if self.dim == 2:
+            return math.pi * self.radius**2
+        return 4.0 / 3.0 * math.pi * self.radius**3
+
+    area = volume  # the 2D name
+
+    def inertia(self, mass: float):
+        """Moment of inertia about the centre of a uniform body of ``mass``: in 2D about y
+        (kg m^2 per m), M (a^2 + b^2) / 12 for a box of sides a, b, M R^2 / 2 for a cylinder; in 3D
+        the principal moments (3,) about x, y, z, M (b^2 + c^2) / 12 ... for a box, 2 M R^2 / 5 for
+        a sphere."""
+        if self.dim == 2:
+            if self.kind == "box":
+                return mass * (self.size[0] ** 2 + self.size[1] ** 2) / 12.0
+            return 0.5 * mass * self.radius**2
+        if self.kind == "box":
+            a2 = np.asarray(self.size[:3], dtype=float) ** 2
+            return mass / 12.0 * (a2.sum() - a2)
+        return np.full(3, 0.4 * mass * self.radius**2)
 
     def signed_distance(self, points) -> np.ndarray:
-        """Distance (m) of ``points`` (m, 2) to the surface, negative inside."""
+        """Distance (m) of ``points`` (m, dim) to the surface, negative inside."""
         rel = np.asarray(points, dtype=float) - np.asarray(self.centre, dtype=float)
-        if self.kind == "cylinder":
-            return np.hypot(rel[:, 0], rel[:, 1]) - 0.5 * self.size[0]
-        q = np.abs(rel) - 0.5 * np.asarray(self.size, dtype=float)
-        outside = np.hypot(np.maximum(q[:, 0], 0.0), np.maximum(q[:, 1], 0.0))
-        return outside + np.minimum(np.maximum(q[:, 0], q[:, 1]), 0.0)
+        if self.kind in ROUND:
+            return np.sqrt(np.sum(rel**2, axis=1)) - self.radius
+        q = np.abs(rel) - 0.5 * np.asarray(self.size[: self.dim], dtype=float)
+        outside = np.sqrt(np.sum(np.maximum(q, 0.0) ** 2, axis=1))
+        return outside + np.minimum(q.max(axis=1), 0.0)
 
     def lower(self) -> np.ndarray:
-        half = 0.5 * np.array(self.size if self.kind == "box" else (self.size[0],) * 2, float)
-        return np.asarray(self.centre, dtype=float) - half
+        size = self.size[: self.dim] if self.kind == "box" else (self.size[0],) * self.dim
+        return np.asarray(self.centre, dtype=float) - 0.5 * np.array(size, float)
 
     def upper(self) -> np.ndarray:
         return 2 * np.asarray(self.centre, dtype=float) - self.lower()
+
+
+def shapes_from(get, dim: int) -> list[BodyShape]:
+    """The bodies of a case's ``[floating]`` table, ``get(key)`` reading its lists (shapes as
+    words, centre_x, [centre_y,] centre_z, size_x, [size_y,] size_z); a round body's size is its
+    diameter, size_x."""
+    axes = "xz" if dim == 2 else "xyz"
+    out = []
+    for k, kind in enumerate(get("shapes").split()):
+        centre = tuple(float(get(f"centre_{a}")[k]) for a in axes)
+        if kind == "box":
+            size = tuple(float(get(f"size_{a}")[k]) for a in axes)
+        else:
+            size = (float(get("size_x")[k]),) * dim
+        out.append(BodyShape(kind, centre, size))
+    return out
 
 
 def snapped(shape: BodyShape, dx: float) -> BodyShape:
@@ -62,54 +103,68 @@ def snapped(shape: BodyShape, dx: float) -> BodyShape:
     return BodyShape(shape.kind, tuple(float(c) for c in shape.centre), size)
 
 
+def _fibonacci_sphere(n: int) -> np.ndarray:
+    """``n`` nearly evenly spread unit vectors (the golden-angle spiral), (n, 3)."""
+    k = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * k / n
+    r = np.sqrt(np.maximum(1.0 - z * z, 0.0))
+    phi = math.pi * (3.0 - math.sqrt(5.0)) * k
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
 def body_particles(shape: BodyShape, dx: float, layers: int) -> np.ndarray:
-    """Particle centres (m, 2) of the body's ``layers`` surface layers.
+    """Particle centres (m, dim) of the body's ``layers`` surface layers.
 
     A box: the lattice points (i + 1/2) dx of its sides (measured from its corner) within
-    ``layers`` dx of a face. A cylinder: rings at radii R - (k + 1/2) dx, k < layers, each with
-    its circumference divided into spacings as near dx as a whole number allows."""
+    ``layers`` dx of a face. A cylinder (2D): rings at radii R - (k + 1/2) dx, k < layers, each
+    with its circumference divided into spacings as near dx as a whole number allows. A sphere
+    (3D): shells at the same radii, each with about its area / dx^2 points on a golden-angle
+    spiral."""
     c = np.asarray(shape.centre, dtype=float)
+    dim = shape.dim
     if shape.kind == "box":
-        nx, nz = (lattice_count(s, dx) for s in shape.size)
-        i, k = np.meshgrid(np.arange(nx), np.arange(nz), indexing="ij")
-        i, k = i.ravel(), k.ravel()
-        shell = ((np.minimum(i, nx - 1 - i) < layers) | (np.minimum(k, nz - 1 - k) < layers))
-        pts = np.stack([(i[shell] + 0.5) * dx, (k[shell] + 0.5) * dx], axis=1)
-        return pts - 0.5 * np.array([nx * dx, nz * dx]) + c
-    radius = 0.5 * shape.size[0]
+        counts = [lattice_count(s, dx) for s in shape.size[:dim]]
+        idx = np.stack([g.ravel() for g in np.meshgrid(*(np.arange(n) for n in counts),
+                                                       indexing="ij")], axis=1)
+        counts = np.array(counts)
+        shell = np.any(np.minimum(idx, counts - 1 - idx) < layers, axis=1)
+        return (idx[shell] + 0.5) * dx - 0.5 * counts * dx + c
     rings = []
     for k in range(layers):
-        r = radius - (k + 0.5) * dx
+        r = shape.radius - (k + 0.5) * dx
         if r <= 0:
             rings.append(c[None, :])
             break
-        n = max(1, int(round(2 * math.pi * r / dx)))
-        a = (np.arange(n) + 0.5 * (k % 2)) * 2 * math.pi / n
-        rings.append(c + r * np.stack([np.cos(a), np.sin(a)], axis=1))
+        if dim == 2:
+            n = max(1, int(round(2 * math.pi * r / dx)))
+            a = (np.arange(n) + 0.5 * (k % 2)) * 2 * math.pi / n
+            rings.append(c + r * np.stack([np.cos(a), np.sin(a)], axis=1))
+        else:
+            n = max(1, int(round(4 * math.pi * r * r / (dx * dx))))
+            rings.append(c + r * _fibonacci_sphere(n))
     return np.concatenate(rings)
 
 
 def ghost_points(shape: BodyShape, points) -> np.ndarray:
-    """The mDBC ghost nodes (m, 2) of body particles: each particle mirrored through the
-    body's surface into the fluid (through the nearest face of a box, or both faces in a corner
-    region; radially for a cylinder)."""
+    """The mDBC ghost nodes (m, dim) of body particles: each particle mirrored through the
+    body's surface into the fluid (through the nearest face of a box, or the nearest faces
+    together on an edge or corner diagonal; radially for a cylinder or a sphere)."""
     pts = np.asarray(points, dtype=float)
     c = np.asarray(shape.centre, dtype=float)
     rel = pts - c
-    if shape.kind == "cylinder":
-        r = np.hypot(rel[:, 0], rel[:, 1])
+    if shape.kind in ROUND:
+        r = np.sqrt(np.sum(rel**2, axis=1))
         safe = np.where(r > 0, r, 1.0)
         scale = np.where(r > 0, (shape.size[0] - r) / safe, 0.0)
         return c + rel * scale[:, None]
-    half = 0.5 * np.asarray(shape.size, dtype=float)
+    half = 0.5 * np.asarray(shape.size[: shape.dim], dtype=float)
     depth = half - np.abs(rel)  # how far inside each pair of faces
     near = depth < depth.min(axis=1, keepdims=True) + 1e-9 * half.max()
-    # on a box's diagonal both faces are nearest: mirrored through the corner
     return c + np.where(near, np.sign(rel) * (2 * half - np.abs(rel)), rel)
 
 
 def remove_displaced(fluid, shapes, dx: float) -> np.ndarray:
-    """The fluid particles (n, 2) not inside any body nor within dx/2 of its surface."""
+    """The fluid particles (n, dim) not inside any body nor within dx/2 of its surface."""
     keep = np.ones(len(fluid), dtype=bool)
     for s in shapes:
         keep &= s.signed_distance(fluid) >= 0.5 * dx - 1e-9 * dx

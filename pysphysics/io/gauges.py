@@ -173,18 +173,31 @@ class BodyRecorder(PeriodicSampler):
 
     def __init__(self, run_dir, bodies, interval: float, restart_time=None):
         self.bodies = list(bodies)
+        self.dim = len(self.bodies[0].position) if self.bodies else 2
         names = ["time [s]"]
         for k in range(len(self.bodies)):
             tag = f"body{k + 1}"
-            names += [f"{tag} x [m]", f"{tag} z [m]", f"{tag} theta [deg]", f"{tag} u [m/s]",
-                      f"{tag} w [m/s]", f"{tag} omega [deg/s]", f"{tag} Fx [N/m]",
-                      f"{tag} Fz [N/m]", f"{tag} torque [N m/m]"]
+            if self.dim == 2:
+                names += [f"{tag} x [m]", f"{tag} z [m]", f"{tag} theta [deg]", f"{tag} u [m/s]",
+                          f"{tag} w [m/s]", f"{tag} omega [deg/s]", f"{tag} Fx [N/m]",
+                          f"{tag} Fz [N/m]", f"{tag} torque [N m/m]"]
+                continue
+            names += ([f"{tag} {a} [m]" for a in "xyz"]
+                      + [f"{tag} rotation {a} [deg]" for a in "xyz"]
+                      + [f"{tag} {a} [m/s]" for a in "uvw"]
+                      + [f"{tag} omega {a} [deg/s]" for a in "xyz"]
+                      + [f"{tag} F{a} [N]" for a in "xyz"]
+                      + [f"{tag} torque {a} [N m]" for a in "xyz"])
         folder = Path(run_dir) / "gauges"
         folder.mkdir(parents=True, exist_ok=True)
         self.file = open_record(folder / BODIES_FILE, names, [
-            "floating bodies: centre of mass, rotation about y (positive: the top towards +x), "
-            "velocities, and the fluid's force and torque about the centre (gravity not "
-            "included), per m of width",
+            ("floating bodies: centre of mass, rotation about y (positive: the top towards +x), "
+             "velocities, and the fluid's force and torque about the centre (gravity not "
+             "included), per m of width" if self.dim == 2 else
+             "floating bodies: centre of mass, orientation as a rotation vector (axis times "
+             "angle, deg: for small angles the rotations about x, y, z), velocities, angular "
+             "velocity, and the fluid's force and torque about the centre (gravity not "
+             "included)"),
             "bodies: " + "; ".join(f"body{k + 1} = {b.name}" for k, b in enumerate(self.bodies))],
             restart_time)
         self.start_sampling(interval, restart_time)
@@ -192,9 +205,11 @@ class BodyRecorder(PeriodicSampler):
     def sample(self, sim):
         row = [f"{sim.time:.9g}"]
         for b in self.bodies:
-            loads = (*b.fluid_force, b.torque) if b.loads_known else (math.nan,) * 3
-            values = (*b.position, math.degrees(b.angle), *b.velocity, math.degrees(b.omega),
-                      *loads)
+            torque = np.atleast_1d(b.torque)
+            loads = ((*b.fluid_force, *torque) if b.loads_known
+                     else (math.nan,) * (b.fluid_force.size + torque.size))
+            values = (*b.position, *np.degrees(np.atleast_1d(b.angle)), *b.velocity,
+                      *np.degrees(np.atleast_1d(b.omega)), *loads)
             row += [f"{v:.9g}" for v in values]
         self.file.write(",".join(row) + "\n")
 

@@ -310,29 +310,32 @@ def rule_wavetank_size(v) -> None:
                 "the wave tank")
 
 
-def floating_shapes(v) -> list[tuple]:
-    """The case's floating bodies as (kind, centre (x, z), size (a, b)) from [floating]."""
-    from ..cases.bodies import BodyShape
+def floating_shapes(v) -> list:
+    """The case's floating bodies (:class:`pysphysics.cases.bodies.BodyShape`) from [floating]."""
+    from ..cases.bodies import shapes_from
 
-    kinds = v["floating.shapes"].split()
-    out = []
-    for k, kind in enumerate(kinds):
-        d = v["floating.size_x"][k]
-        size = (d, v["floating.size_z"][k]) if kind == "box" else (d, d)
-        out.append(BodyShape(kind, (v["floating.centre_x"][k], v["floating.centre_z"][k]), size))
-    return out
+    return shapes_from(lambda key: v[f"floating.{key}"], v["case.dimensions"])
 
 
 def rule_floating(v) -> None:
-    """Floating bodies are 2D; every list of [floating] has one entry per shape (mass and inertia may be empty); sizes and densities are positive; each body is at least 2 dx across, inside the tank at least one wall thickness (layers * dx) from its walls and from the other bodies."""
+    """Every list of [floating] has one entry per shape (mass, inertia, springs and hinges may be empty); shapes are boxes and cylinders in 2D, boxes and spheres in 3D (no hinges, and inertias from the shape, in 3D); sizes and densities are positive; each body is at least 2 dx across, inside the tank at least one wall thickness (layers * dx) from its walls and from the other bodies."""
+    from ..cases.bodies import SHAPES
+
     kinds = v["floating.shapes"].split()
     if not kinds:
         return
-    if v["case.dimensions"] != 2:
-        v.fail(f"floating bodies are 2D in this version: {v.ref('floating.shapes')} needs "
-               f"{v.ref('case.dimensions')} = 2", "floating.shapes", "case.dimensions")
+    dim = v["case.dimensions"]
+    axes = "xz" if dim == 2 else "xyz"
+    wrong = sorted(set(kinds) - set(SHAPES[dim]))
+    if wrong:
+        v.fail(f"{v.ref('floating.shapes')}: {', '.join(wrong)} is not a {dim}D body; in "
+               f"{dim}D the shapes are {' and '.join(SHAPES[dim])}", "floating.shapes",
+               "case.dimensions")
     n = len(kinds)
-    for name in ("centre_x", "centre_z", "size_x", "density") + (("size_z",) if "box" in kinds else ()):
+    needed = [f"centre_{a}" for a in axes] + ["size_x", "density"]
+    if "box" in kinds:
+        needed += [f"size_{a}" for a in axes[1:]]
+    for name in needed:
         got = len(v[f"floating.{name}"])
         if got != n:
             v.fail(f"{v.ref(f'floating.{name}')} has {got} value(s) for the {n} bodies of "
@@ -345,6 +348,9 @@ def rule_floating(v) -> None:
                    f"body (0 = computed) or none", f"floating.{name}")
         if any(m < 0 for m in v[f"floating.{name}"]):
             v.fail(f"{v.ref(f'floating.{name}')} must not be negative", f"floating.{name}")
+    if dim == 3 and any(v["floating.inertia"]):
+        v.fail(f"{v.ref('floating.inertia')}: a 3D body takes a uniform body's principal moments "
+               f"from its shape; give [] (or zeros)", "floating.inertia")
     for group in (("spring_stiffness", "spring_anchor_x", "spring_anchor_z"),
                   ("spring_length",), ("hinge_x", "hinge_z")):
         counts = {name: len(v[f"floating.{name}"]) for name in group}
@@ -352,6 +358,10 @@ def rule_floating(v) -> None:
             keys = [f"floating.{name}" for name in group]
             v.fail(f"{', '.join(v.ref(k) for k in keys)}: give one value per body ({n}) in "
                    f"{'each' if len(group) > 1 else 'it'}, or none", *keys)
+    if dim == 3 and (v["floating.hinge_x"] or v["floating.spring_stiffness"]):
+        key = "floating.hinge_x" if v["floating.hinge_x"] else "floating.spring_stiffness"
+        v.fail(f"{v.ref(key)}: hinges and springs are 2D only in this version", key,
+               "case.dimensions")
     if v["floating.spring_length"] and not v["floating.spring_stiffness"]:
         v.fail(f"{v.ref('floating.spring_length')} needs springs: floating.spring_stiffness and "
                f"their anchors", "floating.spring_length", "floating.spring_stiffness")
@@ -363,41 +373,47 @@ def rule_floating(v) -> None:
     if free and len(free) != n:
         v.fail(f"{v.ref('floating.free')} has {len(free)} word(s) for {n} bodies: one per body",
                "floating.free")
+    if dim == 2 and "y" in "".join(free):
+        v.fail(f"{v.ref('floating.free')}: a 2D body moves in x, z and r (no y)", "floating.free")
     dx = v["resolution.dx"]
     shapes = floating_shapes(v)
     for k, (s, rho) in enumerate(zip(shapes, v["floating.density"])):
         what = f"floating body {k + 1} ({s.kind})"
         if min(s.size) < 2 * dx:
-            key = "floating.size_x" if s.size[0] < 2 * dx else "floating.size_z"
+            axis = axes[int(np.argmin(s.size))] if s.kind == "box" else "x"
             v.fail(f"{what} is {format_number(min(s.size))} m across, less than 2 particle "
                    f"spacings ({v.ref('resolution.dx')}): it would have no particles to speak of",
-                   key, "resolution.dx")
+                   f"floating.size_{axis}", "resolution.dx")
         if not rho > 0:
             v.fail(f"{what}: {v.ref('floating.density')} must be positive, got {rho:g}",
                    "floating.density")
     generator = v["case.generator"]
+    lo_tank = np.zeros(dim)
     if generator == "wavetank":
-        lo_x, hi_x = 0.0, v["wavetank.length"]
-        top = v["wavetank.tank_height"]
+        hi_tank = np.array([v["wavetank.length"], v["wavetank.tank_height"]])
     else:
-        lo_x, hi_x = 0.0, v[f"{generator}.tank_length"]
-        top = v[f"{generator}.tank_height"]
+        extent = [v[f"{generator}.tank_length"]] + (
+            [v[f"{generator}.tank_width"]] if dim == 3 else []) + [v[f"{generator}.tank_height"]]
+        hi_tank = np.array(extent)
     gap = (v["boundaries.layers"] or min_wall_layers(v["resolution.h_factor"],
                                                       v["physics.kernel"])) * dx
+    room = np.full(dim, gap)
+    room[-1] = 0.0  # the top is open: a body may stand above the walls' top, not the floor
     for k, s in enumerate(shapes):
         lo, hi = s.lower(), s.upper()
-        if lo[0] < lo_x + gap or hi[0] > hi_x - gap or lo[1] < gap or hi[1] > top:
-            v.fail(f"floating body {k + 1} spans x = {format_number(lo[0])} .. "
-                   f"{format_number(hi[0])} m, z = {format_number(lo[1])} .. {format_number(hi[1])} m: "
-                   f"it must lie inside the tank (x = {format_number(lo_x)} .. {format_number(hi_x)} m, "
-                   f"z = 0 .. {format_number(top)} m) at least {format_number(gap)} m (the wall "
-                   f"layers) from its walls", "floating.centre_x", "floating.centre_z")
+        if np.any(lo < lo_tank + gap) or np.any(hi > hi_tank - room):
+            spans = ", ".join(f"{a} = {format_number(a0)} .. {format_number(a1)} m"
+                              for a, a0, a1 in zip(axes, lo, hi))
+            inside = ", ".join(f"{a} = 0 .. {format_number(a1)} m" for a, a1 in zip(axes, hi_tank))
+            v.fail(f"floating body {k + 1} spans {spans}: it must lie inside the tank ({inside}) "
+                   f"at least {format_number(gap)} m (the wall layers) from its walls",
+                   *[f"floating.centre_{a}" for a in axes])
         for j in range(k):
             o = shapes[j]
             if np.all(lo < o.upper() + gap) and np.all(o.lower() < hi + gap):
                 v.fail(f"floating bodies {j + 1} and {k + 1} overlap or are closer than the wall "
                        f"layers ({format_number(gap)} m): bodies do not interact with each other",
-                       "floating.centre_x", "floating.centre_z")
+                       *[f"floating.centre_{a}" for a in axes])
 
 
 def tank_motion_given(v) -> bool:

@@ -168,40 +168,46 @@ SCHEMA = section(
         rules=[rule_tank_motion],
     ),
     section(
-        "floating", "Floating rigid bodies (2D): boxes and cylinders of boundary particles moved by "
-        "the fluid's force and torque on them and gravity (pysphysics.bodies). One entry per body "
+        "floating", "Floating rigid bodies: boxes and cylinders (2D), boxes and spheres (3D) of "
+        "boundary particles moved by the fluid's force and torque on them and gravity "
+        "(pysphysics.bodies). One entry per body "
         "in each list; no shapes (the default): no bodies, and the run pays nothing for them. "
         "Their motion and loads go to gauges/bodies.csv in the run folder, every gauges.interval.",
         key("shapes", str, "", doc="each body's shape, one word per body: \"box\" or "
-            "\"cylinder\", e.g. \"box box\"; \"\" = none",
-            pattern=r"\s*((box|cylinder)(\s+(box|cylinder))*)?\s*",
-            pattern_doc="the words box and cylinder separated by spaces"),
+            "\"cylinder\" (2D), \"box\" or \"sphere\" (3D), e.g. \"box box\"; \"\" = none",
+            pattern=r"\s*((box|cylinder|sphere)(\s+(box|cylinder|sphere))*)?\s*",
+            pattern_doc="the words box, cylinder and sphere separated by spaces"),
         key("centre_x", FloatVector(), (), "m", "x of each body's centre (of its shape, and of "
             "mass) at the start"),
+        key("centre_y", FloatVector(), (), "m", "y of each body's centre at the start; 3D only",
+            only_3d=True),
         key("centre_z", FloatVector(), (), "m", "z of each body's centre at the start"),
-        key("size_x", FloatVector(), (), "m", "a box's side along x, or a cylinder's diameter"),
-        key("size_z", FloatVector(), (), "m", "a box's side along z (ignored for a cylinder: give "
-            "its diameter again or 0)"),
+        key("size_x", FloatVector(), (), "m", "a box's side along x, or a cylinder's or sphere's "
+            "diameter"),
+        key("size_y", FloatVector(), (), "m", "a box's side along y; 3D only", only_3d=True),
+        key("size_z", FloatVector(), (), "m", "a box's side along z (ignored for a cylinder or a "
+            "sphere: give its diameter again or 0)"),
         key("density", FloatVector(), (), "kg/m^3", "each body's mean density (its mass is the "
-            "density times its area per m of width); below the water's it floats"),
-        key("mass", FloatVector(), (), "kg", "instead of the density: each body's mass per m of "
-            "width, 0 = from the density; [] = all from the density"),
-        key("inertia", FloatVector(), (), "kg m^2", "each body's moment of inertia about its centre "
-            "per m of width, 0 = a uniform body's (M (a^2 + b^2) / 12, M R^2 / 2); [] = all "
-            "uniform"),
+            "density times its volume, in 2D its area per m of width); below the water's it "
+            "floats"),
+        key("mass", FloatVector(), (), "kg", "instead of the density: each body's mass (per m of "
+            "width in 2D), 0 = from the density; [] = all from the density"),
+        key("inertia", FloatVector(), (), "kg m^2", "2D: each body's moment of inertia about its "
+            "centre per m of width, 0 = a uniform body's (M (a^2 + b^2) / 12, M R^2 / 2); [] = all "
+            "uniform (3D bodies take a uniform body's principal moments)"),
         key("free", str, "", doc="each body's degrees of freedom, one word per body of the letters "
-            "x, z (translations) and r (rotation about y), e.g. \"xzr z\" (the second body only "
-            "heaves); \"\" = all free",
-            pattern=r"\s*([xzr]+(\s+[xzr]+)*)?\s*",
-            pattern_doc="words of the letters x, z and r separated by spaces"),
-        key("spring_stiffness", FloatVector(), (), "N/m", "a linear spring (a mooring line) on each "
-            "body's centre of mass, stiffness per m of width, 0 = none; [] = no springs"),
+            "x, y (3D), z (translations) and r (rotation: about y in 2D, about every axis in 3D), "
+            "e.g. \"xzr z\" (the second body only heaves); \"\" = all free",
+            pattern=r"\s*([xyzr]+(\s+[xyzr]+)*)?\s*",
+            pattern_doc="words of the letters x, y, z and r separated by spaces"),
+        key("spring_stiffness", FloatVector(), (), "N/m", "2D: a linear spring (a mooring line) on "
+            "each body's centre of mass, stiffness per m of width, 0 = none; [] = no springs"),
         key("spring_anchor_x", FloatVector(), (), "m", "x of each spring's fixed end"),
         key("spring_anchor_z", FloatVector(), (), "m", "z of each spring's fixed end"),
         key("spring_length", FloatVector(), (), "m", "each spring's rest length; [] = the "
             "distance from its anchor to the body's centre at the start (no force at the start)"),
-        key("hinge_x", FloatVector(), (), "m", "x of a hinge for each body: the body then only turns "
-            "about it (a flap-type wave energy converter, a pendulum); [] = no hinges"),
+        key("hinge_x", FloatVector(), (), "m", "2D: x of a hinge for each body: the body then only "
+            "turns about it (a flap-type wave energy converter, a pendulum); [] = no hinges"),
         key("hinge_z", FloatVector(), (), "m", "z of each body's hinge"),
         rules=[rule_floating],
     ),

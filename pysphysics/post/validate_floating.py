@@ -30,6 +30,22 @@ TWO_BODIES = ["floating.shapes=\"box cylinder\"", "floating.centre_x=[0.6, 1.4]"
               "floating.free=\"xzr xzr\"", "gauges.surface_x=[0.2, 1.0, 1.8]"]
 
 
+#: the 3D check: a box 0.2 x 0.2 x 0.1 m and a sphere 0.12 m across, half the water's density,
+#: released 1 cm high in a 1 x 0.6 m tank of water 0.3 m deep, dx = 0.02 m (the still-water case
+#: turned 3D)
+STILL_3D = CASE.parent / "still_water_2d.toml"
+THREE_D = ["case.dimensions=3", "still_water.tank_length=1.0", "still_water.tank_width=0.6",
+           "still_water.tank_height=0.5", "still_water.water_depth=0.3", "resolution.dx=0.02",
+           "fluid.c0_coefficient=10.0", "physics.density_diffusion=fourtakas",
+           "physics.artificial.alpha=0.01", "physics.artificial.wall_factor=0.0",
+           "boundaries.model=mdbc", "floating.shapes=\"box sphere\"",
+           "floating.centre_x=[0.3, 0.7]", "floating.centre_y=[0.3, 0.3]",
+           "floating.centre_z=[0.31, 0.31]", "floating.size_x=[0.2, 0.12]",
+           "floating.size_y=[0.2, 0.12]", "floating.size_z=[0.1, 0.12]",
+           "floating.density=[500.0, 500.0]", "gauges.surface_x=[0.1, 0.5, 0.9]",
+           "gauges.surface_y=[0.1, 0.5, 0.1]", "gauges.interval=0.01", "output.interval=0.1"]
+
+
 def analyse(run_dir, setup, start: float) -> list[dict]:
     """Each body's measured draft from ``start`` on against Archimedes'."""
     from ..assemble import archimedes_draft
@@ -41,7 +57,7 @@ def analyse(run_dir, setup, start: float) -> list[dict]:
     out = []
     for k, (shape, body) in enumerate(zip(setup.body_shapes, setup.bodies.bodies)):
         z = bodies[f"body{k + 1} z [m]"][keep]
-        half = 0.5 * shape.size[1] if shape.kind == "box" else 0.5 * shape.size[0]
+        half = 0.5 * shape.size[-1]
         draft = level - (z.mean() - half)
         expected = archimedes_draft(shape, body.mass, setup.case.fluid.rho0)
         out.append({"body": body.name, "draft": float(draft), "archimedes": float(expected),
@@ -52,13 +68,18 @@ def analyse(run_dir, setup, start: float) -> list[dict]:
     return out
 
 
-def run_validation(out, overrides=(), end_time: float = 3.0, threads=None) -> dict:
-    """Run the two bodies to ``end_time`` and compare their drafts over its second half."""
+def run_validation(out, overrides=(), end_time: float = 3.0, threads=None,
+                   dim: int = 2) -> dict:
+    """Run the two bodies (2D, or the 3D box and sphere of ``THREE_D``) to ``end_time`` and
+    compare their drafts over its second half."""
     from ..assemble import build
     from ..io.casefile import load_case
     from ..runner import run_case
 
-    case = load_case(CASE, TWO_BODIES + list(overrides))
+    if dim == 2:
+        case = load_case(CASE, TWO_BODIES + list(overrides))
+    else:
+        case = load_case(STILL_3D, THREE_D + ["case.name=floating_3d"] + list(overrides))
     summary = run_case(case, out=out, end_time=end_time, threads=threads, overwrite=True)
     result = {"bodies": analyse(out, build(case), 0.5 * end_time), "dx": case.resolution.dx,
               "end_time": end_time, "wall_time_s": summary.wall_time,
@@ -73,8 +94,9 @@ def main(argv=None) -> int:
     ap.add_argument("--end-time", type=float, default=3.0)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--dim", type=int, choices=(2, 3), default=2)
     a = ap.parse_args(argv)
-    r = run_validation(a.out, a.set, a.end_time, a.threads)
+    r = run_validation(a.out, a.set, a.end_time, a.threads, a.dim)
     for b in r["bodies"]:
         print(f"{b['body']}: draft {b['draft']:.4f} m, Archimedes {b['archimedes']:.4f} m "
               f"({100 * b['relative_error']:+.2f} %), heave range {b['heave_range_mm']:.1f} mm "
