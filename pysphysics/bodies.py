@@ -285,6 +285,8 @@ class FloatingBody3D(FloatingBody):
     def __post_init__(self):
         self.centre = np.asarray(self.centre, dtype=float)
         self.gravity = np.asarray(self.gravity, dtype=float)
+        if self.gravity.size == 2:  # the x-z default of the 2D body
+            self.gravity = np.array([self.gravity[0], 0.0, self.gravity[1]])
         self.inertia = np.asarray(self.inertia, dtype=float).reshape(3)
         if self.position is None:
             self.position = self.centre.copy()

@@ -303,3 +303,27 @@ def test_bad_3d_bodies_are_refused_with_the_key(repo, keys, words):
         floating_3d(repo, *keys)
     for w in words:
         assert w in str(e.value)
+
+
+def test_the_bodies_record_and_plot_in_2d_and_3d(tmp_path):
+    from types import SimpleNamespace
+
+    from pysphysics.bodies import FloatingBody3D
+    from pysphysics.io.gauges import BodyRecorder
+    from pysphysics.post.gauge_plots import plot_run_gauges
+
+    for dim, body in ((2, FloatingBody("b", 0, centre=np.array([0.5, 0.4]), mass=1.0, inertia=1.0)),
+                      (3, FloatingBody3D("b", 0, centre=np.array([0.5, 0.3, 0.4]), mass=1.0,
+                                         inertia=np.ones(3)))):
+        run = tmp_path / f"{dim}d"
+        rec = BodyRecorder(run, [body], 0.1)
+        rec.on_step(SimpleNamespace(time=0.0), None)
+        body.set_loads(np.arange(1.0, dim + 1), 2.0 if dim == 2 else np.full(3, 2.0))
+        body.position = body.position + 0.01
+        rec.on_step(SimpleNamespace(time=0.1), None)
+        rec.close()
+        series = read_gauges(run / "gauges" / BODIES_FILE)
+        assert len(series.columns) == (9 if dim == 2 else 18)
+        assert np.isnan(series["body1 Fz [N/m]" if dim == 2 else "body1 Fz [N]"][0])
+        assert series["body1 z [m]"][1] == pytest.approx(0.41)
+        assert (run / "gauges" / "bodies.png") in plot_run_gauges(run)

@@ -115,8 +115,13 @@ def plot_bodies(path, out, title=""):
 
     g = read_gauges(path)
     bodies = sorted({name.split(" ", 1)[0] for name in g.columns})
-    panels = [("x [m]", "sway x - x0 [m]", True), ("z [m]", "heave z - z0 [m]", True),
-              ("theta [deg]", "roll [deg]", False), ("Fz [N/m]", "fluid Fz [N/m]", False)]
+    if f"{bodies[0]} theta [deg]" in g.columns:  # 2D
+        panels = [("x [m]", "sway x - x0 [m]", True), ("z [m]", "heave z - z0 [m]", True),
+                  ("theta [deg]", "roll [deg]", False), ("Fz [N/m]", "fluid Fz [N/m]", False)]
+    else:
+        panels = [("x [m]", "surge x - x0 [m]", True), ("z [m]", "heave z - z0 [m]", True),
+                  ("rotation y [deg]", "rotation about y [deg]", False),
+                  ("Fz [N]", "fluid Fz [N]", False)]
     fig, axes = plt.subplots(len(panels), 1, figsize=(9, 7.5), sharex=True)
     for ax, (column, label, relative) in zip(axes, panels):
         for k, body in enumerate(bodies):
