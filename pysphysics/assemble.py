@@ -233,7 +233,7 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
              "particles": int(np.count_nonzero(scene.boundary_motion == bd.motion_id)),
              "spring": None if bd.spring is None else {
                  "stiffness": bd.spring[0], "anchor": [float(v) for v in bd.spring[1]],
-                 "rest_length": bd.spring[2]},
+                 "rest_length": bd.spring[2], "slack": bd.spring[3]},
              "hinge": None if bd.hinge is None else [float(v) for v in bd.hinge],
              "draft_archimedes": archimedes_draft(s, bd.mass, fl.rho0)}
             for s, bd in zip(shapes, bodies)]
@@ -275,7 +275,8 @@ def body_constraints(case, shapes) -> tuple[list, list]:
             anchor = np.array([fl.spring_anchor_x[k], fl.spring_anchor_z[k]])
             rest = (fl.spring_length[k] if fl.spring_length
                     else float(np.hypot(*(np.asarray(s.centre) - anchor))))
-            springs[k] = (float(fl.spring_stiffness[k]), anchor, float(rest))
+            springs[k] = (float(fl.spring_stiffness[k]), anchor, float(rest),
+                          bool(fl.spring_slack))
         if fl.hinge_x:
             hinges[k] = np.array([fl.hinge_x[k], fl.hinge_z[k]])
     return springs, hinges
@@ -394,7 +395,9 @@ def describe(setup: Setup) -> str:
                      f"Archimedes draft {body['draft_archimedes']:.4g} m"
                      + (f"; spring k = {body['spring']['stiffness']:.4g} N/m to "
                         f"({body['spring']['anchor'][0]:.4g}, {body['spring']['anchor'][1]:.4g}) m, "
-                        f"rest length {body['spring']['rest_length']:.4g} m" if body["spring"] else "")
+                        f"rest length {body['spring']['rest_length']:.4g} m"
+                        + (" (slack: pulls only)" if body["spring"]["slack"] else "")
+                        if body["spring"] else "")
                      + (f"; hinge at ({body['hinge'][0]:.4g}, {body['hinge'][1]:.4g}) m"
                         if body["hinge"] else ""))
     tm = d.get("tank_motion")

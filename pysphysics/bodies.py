@@ -123,8 +123,8 @@ class FloatingBody:
     the centre.
 
     Constraints: a ``spring`` (stiffness k in N/m per m of width, anchor point a, rest length
-    L0) pulls the centre of mass with F = -k (L - L0) (x_c - a) / L, L = |x_c - a| (a mooring
-    line as a linear spring); a ``hinge`` point p makes the body turn about p only, a pendulum:
+    L0, slack) pulls the centre of mass with F = -k (L - L0) (x_c - a) / L, L = |x_c - a| (a
+    mooring line as a linear spring; a slack one only pulls, F = 0 while L <= L0); a ``hinge`` point p makes the body turn about p only, a pendulum:
     (I + M |x_c - p|^2) d omega/dt = T_p, the torque of the fluid, gravity and the spring about p,
     and x_c = p + R(theta) (x_c,0 - p)."""
 
@@ -146,7 +146,7 @@ class FloatingBody:
     acceleration: np.ndarray = None
     angular_acceleration: float = 0.0
     loads_known: bool = False  # False until the first evaluation (the force is then unknown)
-    spring: tuple | None = None  # (k N/m, anchor (2,) m, rest length m), or None
+    spring: tuple | None = None  # (k N/m, anchor (2,) m, rest length m, slack), or None
     hinge: np.ndarray | None = None  # (2,) m, or None
 
     def __post_init__(self):
@@ -169,13 +169,15 @@ class FloatingBody:
         self._start = None
 
     def spring_force(self) -> np.ndarray:
-        """The spring's force on the centre of mass at the present position (N per m)."""
+        """The spring's force on the centre of mass at the present position (N, per m in 2D):
+        -k (L - L0) along the line from the anchor, or none while a slack line is shorter than
+        its length."""
         if self.spring is None:
             return np.zeros_like(self.position)
-        k, anchor, rest = self.spring
+        k, anchor, rest, slack = self.spring
         d = self.position - np.asarray(anchor, dtype=float)
-        length = float(np.hypot(*d))
-        if length == 0.0:
+        length = float(np.sqrt(d @ d))
+        if length == 0.0 or (slack and length <= rest):
             return np.zeros_like(d)
         return -k * (length - rest) * d / length
 
@@ -330,14 +332,6 @@ class FloatingBody3D(FloatingBody):
         inertia_world = (self.rotation * self.inertia) @ self.rotation.T
         gyro = np.cross(self.omega, inertia_world @ self.omega)
         self.angular_acceleration = np.linalg.solve(inertia_world, self.torque - gyro)
-
-    def spring_force(self) -> np.ndarray:
-        if self.spring is None:
-            return np.zeros(3)
-        k, anchor, rest = self.spring
-        d = self.position - np.asarray(anchor, dtype=float)
-        length = float(np.sqrt(d @ d))
-        return np.zeros(3) if length == 0.0 else -k * (length - rest) * d / length
 
     def advance(self, t: float) -> None:
         if self._start is None:

@@ -189,7 +189,7 @@ def period_of(t, y):
 def test_a_body_on_a_spring_oscillates_at_sqrt_k_over_m():
     k, mass = 1000.0, 10.0  # the weight stretches it by M g / k = 0.1 m of its 0.5 m
     body = FloatingBody("moored", 0, centre=np.array([1.0, 0.5]), mass=mass, inertia=0.1,
-                        spring=(k, np.array([1.0, 0.0]), 0.5))  # released at the rest length
+                        spring=(k, np.array([1.0, 0.0]), 0.5, False))  # released at the rest length
     t, z, _ = symplectic_free_motion(body, 1e-3, 3000)
     assert period_of(t, z) == pytest.approx(2 * math.pi * math.sqrt(mass / k), rel=1e-3)
     # about the equilibrium where the spring carries the weight: z = 0.5 - M g / k
@@ -327,3 +327,15 @@ def test_the_bodies_record_and_plot_in_2d_and_3d(tmp_path):
         assert np.isnan(series["body1 Fz [N/m]" if dim == 2 else "body1 Fz [N]"][0])
         assert series["body1 z [m]"][1] == pytest.approx(0.41)
         assert (run / "gauges" / "bodies.png") in plot_run_gauges(run)
+
+
+def test_a_slack_mooring_line_only_pulls():
+    line = (500.0, np.array([1.0, 0.0]), 0.3, True)
+    body = FloatingBody("buoy", 0, centre=np.array([1.0, 0.25]), mass=1.0, inertia=0.1,
+                        spring=line)
+    np.testing.assert_array_equal(body.spring_force(), 0.0)  # shorter than the line: slack
+    body.position = np.array([1.0, 0.35])
+    np.testing.assert_allclose(body.spring_force(), [0.0, -500.0 * 0.05])  # taut: it pulls down
+    stiff = FloatingBody("buoy", 0, centre=np.array([1.0, 0.25]), mass=1.0, inertia=0.1,
+                         spring=line[:3] + (False,))
+    np.testing.assert_allclose(stiff.spring_force(), [0.0, 500.0 * 0.05])  # a spring pushes back

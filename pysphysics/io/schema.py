@@ -206,6 +206,9 @@ SCHEMA = section(
         key("spring_anchor_z", FloatVector(), (), "m", "z of each spring's fixed end"),
         key("spring_length", FloatVector(), (), "m", "each spring's rest length; [] = the "
             "distance from its anchor to the body's centre at the start (no force at the start)"),
+        key("spring_slack", bool, False, doc="the springs are mooring lines that go slack: they "
+            "pull when longer than their rest length and push not at all when shorter; false: "
+            "linear both ways"),
         key("hinge_x", FloatVector(), (), "m", "2D: x of a hinge for each body: the body then only "
             "turns about it (a flap-type wave energy converter, a pendulum); [] = no hinges"),
         key("hinge_z", FloatVector(), (), "m", "z of each body's hinge"),
