@@ -227,3 +227,25 @@ def test_a_roll_from_a_file_in_degrees(repo, tmp_path):
     roll = setup.tank_motion.roll
     assert isinstance(roll, TabulatedSignal) and setup.tank_motion.sway is None
     assert roll(1.0)[0] == pytest.approx(math.radians(5.0))
+
+
+def test_a_3d_tank_rolls_about_y(repo):
+    """The tank motion in 3D: a roll about the y axis through the floor's middle moves every
+    wall particle where the motion has it (y unchanged), and the run's guards see the water
+    inside its rolling walls."""
+    case = load_case(repo / "cases" / "still_water_2d.toml", [
+        "case.dimensions=3", "still_water.tank_length=0.3", "still_water.tank_width=0.2",
+        "still_water.water_depth=0.15", "still_water.tank_height=0.3", "resolution.dx=0.025",
+        "fluid.c0_coefficient=10.0", "tank_motion.roll_amplitude=3.0",
+        "tank_motion.roll_period=0.2", "tank_motion.ramp_periods=0.0"])
+    setup = build(case)
+    sim, tank = setup.simulation, setup.tank_motion
+    np.testing.assert_allclose(tank.pivot, [0.15, 0.1, 0.0])
+    sim.run(0.05)  # a quarter period: rolled 3 degrees
+    p = sim.particles
+    nf = p.n_fluid
+    ref = p.extras[MOTION_REF][:, nf:]
+    expected = tank.place(ref, sim.time)[0]
+    np.testing.assert_allclose(p.pos[:, nf:], expected, atol=1e-12)
+    np.testing.assert_allclose(p.pos[1, nf:], ref[1], atol=1e-15)
+    assert math.degrees(tank.state(sim.time)[2]) == pytest.approx(3.0, rel=1e-6)
