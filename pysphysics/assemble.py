@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -249,7 +250,13 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
 
 def body_shapes(case) -> list:
     """The case's floating bodies' shapes (``[floating]``), sides snapped to the lattice."""
-    shapes = shapes_from(lambda key: getattr(case.floating, key), case.case.dimensions)
+    fl = case.floating
+    mesh = None
+    if fl.mesh_file:
+        mesh = Path(fl.mesh_file).expanduser()
+        if not mesh.is_absolute() and case.source:
+            mesh = Path(case.source).parent / mesh
+    shapes = shapes_from(lambda key: getattr(fl, key), case.case.dimensions, mesh)
     return [snapped(s, case.resolution.dx) for s in shapes]
 
 
@@ -287,7 +294,7 @@ def archimedes_draft(shape, mass: float, rho0: float) -> float:
     box that volume over its waterplane area; for a cylinder (2D) the depth of the circular
     segment, for a sphere of the spherical cap, of that volume (bisection). NaN when it sinks."""
     displaced = mass / rho0
-    if displaced >= shape.volume:
+    if displaced >= shape.volume or shape.kind == "mesh":  # a mesh's: not computed
         return math.nan
     if shape.kind == "box":
         return displaced / float(np.prod(shape.size[: shape.dim - 1]))
@@ -387,8 +394,12 @@ def describe(setup: Setup) -> str:
     for body in d.get("floating_bodies", ()):
         per = " per m" if len(d["cells"]) == 2 else ""
         inertia = body["inertia"]
-        inertia = (f"{inertia:.4g}" if np.ndim(inertia) == 0
-                   else "(" + ", ".join(f"{v:.4g}" for v in inertia) + ")")
+        if np.ndim(inertia) == 0:
+            inertia = f"{inertia:.4g}"
+        elif np.ndim(inertia) == 1:
+            inertia = "(" + ", ".join(f"{v:.4g}" for v in inertia) + ")"
+        else:  # a mesh body's tensor: its diagonal
+            inertia = "tensor, diagonal (" + ", ".join(f"{v:.4g}" for v in np.diag(inertia)) + ")"
         lines.append(f"floating body    {body['name']}: {body['particles']} particles, mass "
                      f"{body['mass']:.4g} kg{per}, inertia {inertia} kg m^2{per}, free in "
                      f"{body['free'] if body['hinge'] is None else 'r about the hinge'}; "

@@ -272,7 +272,7 @@ def rotation_vector(rot) -> np.ndarray:
 @dataclass
 class FloatingBody3D(FloatingBody):
     """A rigid body in 3D: ``inertia`` its principal moments (3,) about the body's x, y, z axes
-    at rest (kg m^2); ``rotation`` R (3, 3) the body's orientation, ``omega`` (3,) its angular
+    at rest, or its inertia tensor (3, 3) in those axes (kg m^2); ``rotation`` R (3, 3) the body's orientation, ``omega`` (3,) its angular
     velocity in the inertial frame (rad/s); ``torque`` (3,) about the centre. Euler's equations
     in the inertial frame,
 
@@ -289,7 +289,9 @@ class FloatingBody3D(FloatingBody):
         self.gravity = np.asarray(self.gravity, dtype=float)
         if self.gravity.size == 2:  # the x-z default of the 2D body
             self.gravity = np.array([self.gravity[0], 0.0, self.gravity[1]])
-        self.inertia = np.asarray(self.inertia, dtype=float).reshape(3)
+        inertia = np.asarray(self.inertia, dtype=float)
+        # principal moments about the axes at rest, or a full tensor (a mesh body)
+        self.inertia = np.diag(inertia.reshape(3)) if inertia.size == 3 else inertia.reshape(3, 3)
         if self.position is None:
             self.position = self.centre.copy()
         if self.velocity is None:
@@ -329,7 +331,7 @@ class FloatingBody3D(FloatingBody):
         if not self._turns:
             self.angular_acceleration = np.zeros(3)
             return
-        inertia_world = (self.rotation * self.inertia) @ self.rotation.T
+        inertia_world = self.rotation @ self.inertia @ self.rotation.T
         gyro = np.cross(self.omega, inertia_world @ self.omega)
         self.angular_acceleration = np.linalg.solve(inertia_world, self.torque - gyro)
 

@@ -235,7 +235,7 @@ def test_a_free_3d_body_keeps_its_angular_momentum_and_energy():
     body.omega = np.array([0.1, 2.0, -0.1])  # near the unstable middle axis: it tumbles
 
     def invariants():
-        iw = (body.rotation * body.inertia) @ body.rotation.T
+        iw = body.rotation @ body.inertia @ body.rotation.T
         return iw @ body.omega, 0.5 * body.omega @ iw @ body.omega
 
     l0, e0 = invariants()
@@ -272,7 +272,7 @@ def test_3d_bodies_build_and_the_force_is_the_reaction_of_the_pair_loop(repo):
     assert sphere.kind == "sphere" and sphere.volume == pytest.approx(math.pi / 6 * 0.1**3)
     assert archimedes_draft(sphere, 500 * sphere.volume, 1000.0) == pytest.approx(0.05)
     assert archimedes_draft(box, 500 * box.volume, 1000.0) == pytest.approx(0.05)
-    np.testing.assert_allclose(setup.bodies.bodies[1].inertia, 500 * 1e-3 * 0.02 / 12)
+    np.testing.assert_allclose(np.diag(setup.bodies.bodies[1].inertia), 500 * 1e-3 * 0.02 / 12)
     sim = setup.simulation
     p = sim.particles
     p.vel[:, : p.n_fluid] = np.random.default_rng(2).normal(0, 0.05, (3, p.n_fluid))
@@ -339,3 +339,59 @@ def test_a_slack_mooring_line_only_pulls():
     stiff = FloatingBody("buoy", 0, centre=np.array([1.0, 0.25]), mass=1.0, inertia=0.1,
                          spring=line[:3] + (False,))
     np.testing.assert_allclose(stiff.spring_force(), [0.0, 500.0 * 0.05])  # a spring pushes back
+
+
+def box_mesh(path, lower, upper):
+    """A closed triangle mesh of the box [lower, upper], outward faces, written with meshio."""
+    import meshio
+
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+    corners = np.array([[(lo, hi)[i][0], (lo, hi)[j][1], (lo, hi)[k][2]]
+                        for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    tris = [t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))]
+    meshio.write(path, meshio.Mesh(corners, [("triangle", np.array(tris))]))
+    return path
+
+
+def test_a_mesh_body_has_the_mass_properties_and_particles_of_its_solid(tmp_path):
+    from pysphysics.cases.mesh_body import MeshShape
+
+    mesh = box_mesh(tmp_path / "box.obj", (0, 0, 0), (200, 200, 100))  # in mm
+    shape = MeshShape.from_file(mesh, (0.5, 0.3, 0.3), scale=1e-3)
+    assert shape.volume == pytest.approx(0.004)
+    np.testing.assert_allclose(shape.lower(), [0.4, 0.2, 0.25], atol=1e-12)
+    np.testing.assert_allclose(shape.inertia(2.0), np.diag([2 * 0.05 / 12, 2 * 0.05 / 12,
+                                                            2 * 0.08 / 12]), atol=1e-12)
+    # the same particles and ghosts as the box it is
+    box = BodyShape("box", (0.5, 0.3, 0.3), (0.2, 0.2, 0.1))
+    pts = body_particles(shape, 0.02, 3)
+    assert len(pts) == len(body_particles(box, 0.02, 3))
+    np.testing.assert_allclose(shape.signed_distance(pts), box.signed_distance(pts), atol=1e-12)
+    # each ghost the mirror through the nearest surface point: outside as far as it is inside
+    g = ghost_points(shape, pts)
+    np.testing.assert_allclose(shape.signed_distance(g), -shape.signed_distance(pts), atol=1e-12)
+    np.testing.assert_allclose(box.signed_distance(0.5 * (g + pts)), 0.0, atol=1e-12)
+
+
+def test_mesh_files_that_cannot_be_bodies_are_refused(repo, tmp_path):
+    import meshio
+
+    open_mesh = tmp_path / "open.obj"  # a box with its lid missing
+    box_mesh(open_mesh, (0, 0, 0), (0.1, 0.1, 0.1))
+    m = meshio.read(open_mesh)
+    meshio.write(open_mesh, meshio.Mesh(m.points, [("triangle", m.cells[0].data[:-2])]))
+    keys = ["floating.shapes=\"mesh box\"", f"floating.mesh_file=\"{open_mesh}\""]
+    with pytest.raises(CaseError, match="not closed"):
+        floating_3d(repo, *keys)
+    with pytest.raises(CaseError, match="cannot be read"):
+        floating_3d(repo, "floating.shapes=\"mesh box\"", "floating.mesh_file=\"missing.stl\"")
+    with pytest.raises(CaseError, match="mesh_file must name"):
+        floating_3d(repo, "floating.shapes=\"mesh box\"")
+    # a closed one builds, with the tensor of its solid
+    good = box_mesh(tmp_path / "good.obj", (0, 0, 0), (0.1, 0.1, 0.1))
+    setup = build(floating_3d(repo, "floating.shapes=\"mesh box\"", f"floating.mesh_file=\"{good}\""))
+    assert setup.body_shapes[0].kind == "mesh"
+    assert setup.bodies.bodies[0].inertia.shape == (3, 3)
+    assert setup.derived["floating_bodies"][0]["particles"] == len(
+        body_particles(BodyShape("box", (0.175, 0.16, 0.26), (0.1,) * 3), 0.025, 4))

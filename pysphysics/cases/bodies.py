@@ -16,8 +16,9 @@ import numpy as np
 
 from .geometry import lattice_count
 
-#: the shapes each dimension knows; a "round" shape's size is its diameter (repeated)
-SHAPES = {2: ("box", "cylinder"), 3: ("box", "sphere")}
+#: the shapes each dimension knows; a "round" shape's size is its diameter (repeated); a "mesh"
+#: body is a closed surface from a file (:mod:`pysphysics.cases.mesh_body`)
+SHAPES = {2: ("box", "cylinder"), 3: ("box", "sphere", "mesh")}
 ROUND = ("cylinder", "sphere")
 
 
@@ -81,14 +82,20 @@ class BodyShape:
         return 2 * np.asarray(self.centre, dtype=float) - self.lower()
 
 
-def shapes_from(get, dim: int) -> list[BodyShape]:
+def shapes_from(get, dim: int, mesh_path=None) -> list:
     """The bodies of a case's ``[floating]`` table, ``get(key)`` reading its lists (shapes as
     words, centre_x, [centre_y,] centre_z, size_x, [size_y,] size_z); a round body's size is its
-    diameter, size_x."""
+    diameter, size_x; a "mesh" body is read from ``mesh_path`` (the resolved ``mesh_file``),
+    scaled by ``mesh_scale``, its centre of mass at its centre."""
     axes = "xz" if dim == 2 else "xyz"
     out = []
     for k, kind in enumerate(get("shapes").split()):
         centre = tuple(float(get(f"centre_{a}")[k]) for a in axes)
+        if kind == "mesh":
+            from .mesh_body import MeshShape
+
+            out.append(MeshShape.from_file(mesh_path, centre, float(get("mesh_scale"))))
+            continue
         if kind == "box":
             size = tuple(float(get(f"size_{a}")[k]) for a in axes)
         else:
@@ -98,7 +105,10 @@ def shapes_from(get, dim: int) -> list[BodyShape]:
 
 
 def snapped(shape: BodyShape, dx: float) -> BodyShape:
-    """The shape with its sides (or diameter) a whole number of particle spacings."""
+    """The shape with its sides (or diameter) a whole number of particle spacings (a mesh as it
+    is)."""
+    if shape.kind == "mesh":
+        return shape
     size = tuple(lattice_count(s, dx) * dx for s in shape.size)
     return BodyShape(shape.kind, tuple(float(c) for c in shape.centre), size)
 
@@ -120,6 +130,8 @@ def body_particles(shape: BodyShape, dx: float, layers: int) -> np.ndarray:
     with its circumference divided into spacings as near dx as a whole number allows. A sphere
     (3D): shells at the same radii, each with about its area / dx^2 points on a golden-angle
     spiral."""
+    if shape.kind == "mesh":
+        return shape.particles(dx, layers)
     c = np.asarray(shape.centre, dtype=float)
     dim = shape.dim
     if shape.kind == "box":
@@ -149,6 +161,8 @@ def ghost_points(shape: BodyShape, points) -> np.ndarray:
     """The mDBC ghost nodes (m, dim) of body particles: each particle mirrored through the
     body's surface into the fluid (through the nearest face of a box, or the nearest faces
     together on an edge or corner diagonal; radially for a cylinder or a sphere)."""
+    if shape.kind == "mesh":
+        return shape.ghosts(points)
     pts = np.asarray(points, dtype=float)
     c = np.asarray(shape.centre, dtype=float)
     rel = pts - c

@@ -314,7 +314,8 @@ def floating_shapes(v) -> list:
     """The case's floating bodies (:class:`pysphysics.cases.bodies.BodyShape`) from [floating]."""
     from ..cases.bodies import shapes_from
 
-    return shapes_from(lambda key: v[f"floating.{key}"], v["case.dimensions"])
+    mesh = v.path(v["floating.mesh_file"]) if v["floating.mesh_file"] else None
+    return shapes_from(lambda key: v[f"floating.{key}"], v["case.dimensions"], mesh)
 
 
 def rule_floating(v) -> None:
@@ -332,6 +333,19 @@ def rule_floating(v) -> None:
                f"{dim}D the shapes are {' and '.join(SHAPES[dim])}", "floating.shapes",
                "case.dimensions")
     n = len(kinds)
+    if kinds.count("mesh") > 1:
+        v.fail(f"{v.ref('floating.shapes')}: at most one \"mesh\" body (floating.mesh_file names "
+               f"one surface)", "floating.shapes")
+    if "mesh" in kinds and not v["floating.mesh_file"]:
+        v.fail(f"{v.ref('floating.shapes')} has a \"mesh\" body: floating.mesh_file must name its "
+               f"closed surface mesh", "floating.shapes", "floating.mesh_file")
+    if "mesh" in kinds:
+        from ..cases.mesh_body import MeshBodyError, read_surface
+
+        try:
+            read_surface(v.path(v["floating.mesh_file"]), v["floating.mesh_scale"])
+        except MeshBodyError as e:
+            v.fail(f"{v.ref('floating.mesh_file')}: {e}", "floating.mesh_file")
     needed = [f"centre_{a}" for a in axes] + ["size_x", "density"]
     if "box" in kinds:
         needed += [f"size_{a}" for a in axes[1:]]

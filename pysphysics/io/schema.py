@@ -174,9 +174,16 @@ SCHEMA = section(
         "in each list; no shapes (the default): no bodies, and the run pays nothing for them. "
         "Their motion and loads go to gauges/bodies.csv in the run folder, every gauges.interval.",
         key("shapes", str, "", doc="each body's shape, one word per body: \"box\" or "
-            "\"cylinder\" (2D), \"box\" or \"sphere\" (3D), e.g. \"box box\"; \"\" = none",
-            pattern=r"\s*((box|cylinder|sphere)(\s+(box|cylinder|sphere))*)?\s*",
-            pattern_doc="the words box, cylinder and sphere separated by spaces"),
+            "\"cylinder\" (2D), \"box\", \"sphere\" or \"mesh\" (3D, see mesh_file), e.g. "
+            "\"box box\"; \"\" = none",
+            pattern=r"\s*((box|cylinder|sphere|mesh)(\s+(box|cylinder|sphere|mesh))*)?\s*",
+            pattern_doc="the words box, cylinder, sphere and mesh separated by spaces"),
+        key("mesh_file", str, "", doc="3D: the closed surface mesh (STL, OBJ, PLY, VTK, ... any "
+            "format meshio reads) of the body of shape \"mesh\" (at most one), relative to the "
+            "case file; its centre of mass is placed at the body's centre, its mass properties "
+            "are the uniform solid's"),
+        key("mesh_scale", float, 1.0, "-", doc="the mesh file's unit in m (0.001 for a file in mm)",
+            gt=0.0),
         key("centre_x", FloatVector(), (), "m", "x of each body's centre (of its shape, and of "
             "mass) at the start"),
         key("centre_y", FloatVector(), (), "m", "y of each body's centre at the start; 3D only",
