@@ -46,6 +46,16 @@ THREE_D = ["case.dimensions=3", "still_water.tank_length=1.0", "still_water.tank
            "gauges.surface_y=[0.1, 0.5, 0.1]", "gauges.interval=0.01", "output.interval=0.1"]
 
 
+def max_rotation(record, number: int, keep) -> float:
+    """The largest rotation (deg) of body ``number`` over the samples ``keep``: |theta| in 2D,
+    the rotation vector's length in 3D."""
+    tag = f"body{number}"
+    if f"{tag} theta [deg]" in record.columns:
+        return float(np.abs(record[f"{tag} theta [deg]"][keep]).max())
+    vec = np.array([record[f"{tag} rotation {a} [deg]"][keep] for a in "xyz"])
+    return float(np.sqrt((vec**2).sum(axis=0)).max())
+
+
 def analyse(run_dir, setup, start: float) -> list[dict]:
     """Each body's measured draft from ``start`` on against Archimedes'."""
     from ..assemble import archimedes_draft
@@ -63,7 +73,7 @@ def analyse(run_dir, setup, start: float) -> list[dict]:
         out.append({"body": body.name, "draft": float(draft), "archimedes": float(expected),
                     "relative_error": float(draft / expected - 1.0),
                     "heave_range_mm": float(1000 * (z.max() - z.min())),
-                    "max_roll_deg": float(np.abs(bodies[f"body{k + 1} theta [deg]"][keep]).max()),
+                    "max_roll_deg": max_rotation(bodies, k + 1, keep),
                     "still_level": level})
     return out
 
