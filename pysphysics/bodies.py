@@ -151,7 +151,10 @@ class FloatingBody:
 
     def __post_init__(self):
         self.centre = np.asarray(self.centre, dtype=float)
+        dim = self.centre.size
         self.gravity = np.asarray(self.gravity, dtype=float)
+        if self.gravity.size != dim:  # the x-z default in 3D
+            self.gravity = np.array([self.gravity[0], 0.0, self.gravity[-1]])
         if self.position is None:
             self.position = self.centre.copy()
         if self.velocity is None:
@@ -160,7 +163,7 @@ class FloatingBody:
             self.fluid_force = np.zeros_like(self.centre)
         if self.acceleration is None:
             self.acceleration = np.zeros_like(self.centre)
-        self._mask = np.array([c in self.free for c in "xz"], dtype=float)
+        self._mask = np.array([c in self.free for c in ("xz" if dim == 2 else "xyz")], dtype=float)
         self._turns = "r" in self.free
         if self.hinge is not None:  # a hinge leaves the rotation about it, nothing else
             self.hinge = np.asarray(self.hinge, dtype=float)
@@ -183,35 +186,50 @@ class FloatingBody:
 
     # --- the integrators' protocol: place(ref, t) of a motion --------------------------------
     def begin_step(self, t: float) -> None:
-        """Keep the state at the start of a step, from which the sub-steps are placed."""
-        self._start = (t, self.position.copy(), self.velocity.copy(), self.angle, self.omega)
+        """Keep the state at the start of a step, from which the sub-steps are placed (the state
+        is replaced, never changed in place, by :meth:`advance`: no copies needed)."""
+        self._start = (t, self.position, self.velocity, self.orientation_state(), self.omega)
+
+    def orientation_state(self):
+        """The body's orientation as its state holds it: theta (rad) in 2D."""
+        return self.angle
+
+    def orientation(self):
+        """The orientation written to the record: theta (rad) in 2D."""
+        return self.angle
 
     def set_loads(self, force: np.ndarray, torque: float) -> None:
         """The fluid's force and torque of the latest evaluation: the accelerations from them."""
         self.fluid_force = np.asarray(force, dtype=float)
-        self.torque = float(torque)
+        self.torque = torque if np.ndim(torque) else float(torque)
         self.loads_known = True
-        external = self.spring_force() + self.mass * self.gravity
-        self.acceleration = ((self.fluid_force + external) / self.mass) * self._mask
+        total = self.fluid_force + (self.spring_force() + self.mass * self.gravity)
+        self.acceleration = (total / self.mass) * self._mask
+        self.angular_acceleration = self._angular_acceleration(total)
+
+    def _angular_acceleration(self, total):
+        """d omega/dt from the torque about the centre, or, hinged, about the hinge (the
+        torque of the ``total`` force at the centre added, the inertia moved)."""
         if self.hinge is None:
-            self.angular_acceleration = self.torque / self.inertia if self._turns else 0.0
-            return
-        # about the hinge: the torque of the total force at the centre added, the inertia moved
+            return self.torque / self.inertia if self._turns else 0.0
         arm = self.position - self.hinge
-        total = self.fluid_force + external
         torque = self.torque + arm[-1] * total[0] - arm[0] * total[-1]
-        self.angular_acceleration = torque / (self.inertia + self.mass * float(arm @ arm))
+        return torque / (self.inertia + self.mass * float(arm @ arm))
 
     def advance(self, t: float) -> None:
         """The state at time t within the step in progress (module docstring)."""
         if self._start is None:
             self.begin_step(t)
-        t0, x0, v0, th0, om0 = self._start
+        t0, x0, v0, turned0, om0 = self._start
         tau = t - t0
         self.velocity = v0 + tau * self.acceleration
         self.position = x0 + 0.5 * tau * (v0 + self.velocity)
         self.omega = om0 + tau * self.angular_acceleration
-        self.angle = th0 + 0.5 * tau * (om0 + self.omega)
+        self._turn(turned0, 0.5 * tau * (om0 + self.omega))
+
+    def _turn(self, theta0, turn) -> None:
+        """The orientation ``turn`` (rad) on from ``theta0``; a hinged body's centre with it."""
+        self.angle = theta0 + turn
         if self.hinge is not None:  # the centre on its circle about the hinge
             c, s = math.cos(self.angle), math.sin(self.angle)
             ax, az = self.centre - self.hinge
@@ -238,14 +256,18 @@ class FloatingBody:
     # --- checkpoints ---------------------------------------------------------------------------
     def state(self) -> dict:
         return {"position": self.position.tolist(), "velocity": self.velocity.tolist(),
-                "angle": self.angle, "omega": self.omega}
+                "orientation": np.asarray(self.orientation_state()).tolist(),
+                "omega": np.asarray(self.omega).tolist()}
 
     def restore(self, state: dict) -> None:
         self.position = np.asarray(state["position"], dtype=float)
         self.velocity = np.asarray(state["velocity"], dtype=float)
-        self.angle = float(state["angle"])
-        self.omega = float(state["omega"])
+        self._set_orientation(state["orientation"], state["omega"])
         self._start = None
+
+    def _set_orientation(self, orientation, omega) -> None:
+        self.angle = float(orientation)
+        self.omega = float(omega)
 
 
 def rotation_matrix(vector) -> np.ndarray:
@@ -272,8 +294,9 @@ def rotation_vector(rot) -> np.ndarray:
 @dataclass
 class FloatingBody3D(FloatingBody):
     """A rigid body in 3D: ``inertia`` its principal moments (3,) about the body's x, y, z axes
-    at rest, or its inertia tensor (3, 3) in those axes (kg m^2); ``rotation`` R (3, 3) the body's orientation, ``omega`` (3,) its angular
-    velocity in the inertial frame (rad/s); ``torque`` (3,) about the centre. Euler's equations
+    at rest, or its inertia tensor (3, 3) in those axes (kg m^2); ``rotation`` R (3, 3) the
+    body's orientation (the 2D ``angle`` is unused), ``omega`` (3,) its angular velocity in the
+    inertial frame (rad/s); ``torque`` (3,) about the centre. Euler's equations
     in the inertial frame,
 
         d omega/dt = I_w^-1 (T - omega x I_w omega),  I_w = R diag(I) R^T,
@@ -285,82 +308,45 @@ class FloatingBody3D(FloatingBody):
     rotation: np.ndarray = None
 
     def __post_init__(self):
-        self.centre = np.asarray(self.centre, dtype=float)
-        self.gravity = np.asarray(self.gravity, dtype=float)
-        if self.gravity.size == 2:  # the x-z default of the 2D body
-            self.gravity = np.array([self.gravity[0], 0.0, self.gravity[1]])
+        if self.hinge is not None:
+            raise ValueError("hinges are 2D only")
+        super().__post_init__()
         inertia = np.asarray(self.inertia, dtype=float)
         # principal moments about the axes at rest, or a full tensor (a mesh body)
         self.inertia = np.diag(inertia.reshape(3)) if inertia.size == 3 else inertia.reshape(3, 3)
-        if self.position is None:
-            self.position = self.centre.copy()
-        if self.velocity is None:
-            self.velocity = np.zeros(3)
         if self.rotation is None:
             self.rotation = np.eye(3)
         self.omega = np.zeros(3) if np.ndim(self.omega) == 0 else np.asarray(self.omega, float)
-        self.fluid_force = np.zeros(3)
         self.torque = np.zeros(3)
-        self.acceleration = np.zeros(3)
         self.angular_acceleration = np.zeros(3)
-        if self.hinge is not None:
-            raise ValueError("hinges are 2D only")
-        self._mask = np.array([c in self.free for c in "xyz"], dtype=float)
-        self._turns = "r" in self.free
-        self._start = None
 
-    @property
-    def angle(self):
-        """The rotation vector (rad): axis times angle of the orientation."""
+    def orientation_state(self):
+        """The orientation as the state holds it: the rotation matrix R."""
+        return self.rotation
+
+    def orientation(self):
+        """The orientation written to the record: the rotation vector (rad), axis times angle."""
         return rotation_vector(self.rotation)
 
-    @angle.setter
-    def angle(self, value):  # the dataclass default of the 2D body; the orientation is R
-        pass
+    def _turn(self, rotation0, turn) -> None:
+        self.rotation = rotation_matrix(turn) @ rotation0
 
-    def begin_step(self, t: float) -> None:
-        self._start = (t, self.position.copy(), self.velocity.copy(), self.rotation.copy(),
-                       self.omega.copy())
+    def _set_orientation(self, orientation, omega) -> None:
+        self.rotation = np.asarray(orientation, dtype=float)
+        self.omega = np.asarray(omega, dtype=float)
 
-    def set_loads(self, force, torque) -> None:
-        self.fluid_force = np.asarray(force, dtype=float)
-        self.torque = np.asarray(torque, dtype=float)
-        self.loads_known = True
-        external = self.spring_force() + self.mass * self.gravity
-        self.acceleration = ((self.fluid_force + external) / self.mass) * self._mask
+    def _angular_acceleration(self, total):
         if not self._turns:
-            self.angular_acceleration = np.zeros(3)
-            return
+            return np.zeros(3)
         inertia_world = self.rotation @ self.inertia @ self.rotation.T
         gyro = np.cross(self.omega, inertia_world @ self.omega)
-        self.angular_acceleration = np.linalg.solve(inertia_world, self.torque - gyro)
-
-    def advance(self, t: float) -> None:
-        if self._start is None:
-            self.begin_step(t)
-        t0, x0, v0, r0, om0 = self._start
-        tau = t - t0
-        self.velocity = v0 + tau * self.acceleration
-        self.position = x0 + 0.5 * tau * (v0 + self.velocity)
-        self.omega = om0 + tau * self.angular_acceleration
-        self.rotation = rotation_matrix(0.5 * tau * (om0 + self.omega)) @ r0
+        return np.linalg.solve(inertia_world, np.asarray(self.torque, dtype=float) - gyro)
 
     def place(self, ref, t):
         self.advance(t)
         arm = self.rotation @ (ref - self.centre[:, None])
         return self.position[:, None] + arm, self.velocity[:, None] + np.cross(
             self.omega, arm.T).T
-
-    def state(self) -> dict:
-        return {"position": self.position.tolist(), "velocity": self.velocity.tolist(),
-                "rotation": self.rotation.tolist(), "omega": self.omega.tolist()}
-
-    def restore(self, state: dict) -> None:
-        self.position = np.asarray(state["position"], dtype=float)
-        self.velocity = np.asarray(state["velocity"], dtype=float)
-        self.rotation = np.asarray(state["rotation"], dtype=float)
-        self.omega = np.asarray(state["omega"], dtype=float)
-        self._start = None
 
 
 class FloatingBodies:
@@ -427,7 +413,7 @@ class FloatingBodies:
                     "body", f"floating body {b.name!r} reached the tank's walls {where}: "
                     f"{int(out.sum())} of its particles are behind a wall (its centre at "
                     f"x = {b.position[0]:.4g}, z = {b.position[-1]:.4g} m, turned "
-                    f"{math.degrees(float(np.linalg.norm(b.angle))):.3g} deg)",
+                    f"{math.degrees(float(np.linalg.norm(b.orientation()))):.3g} deg)",
                     EXIT_PARTICLES_LOST, idx[out],
                     ["a body meeting a wall is not modelled (boundary particles do not "
                      "interact): a body placed too near a wall, or one the flow drives onto it, "

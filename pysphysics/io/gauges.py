@@ -167,7 +167,7 @@ class BodyRecorder(PeriodicSampler):
     ``gauges/bodies.csv``: per body its centre x, z (m), rotation theta about y (deg, the top
     towards +x), velocity u, w (m/s), rate of turn (deg/s), and the fluid's force Fx, Fz (N per m
     of width) and torque (N m per m). ``bodies``: objects with ``name``, ``position``,
-    ``velocity``, ``angle``, ``omega``, ``fluid_force`` and ``torque``
+    ``velocity``, ``orientation()``, ``omega``, ``fluid_force`` and ``torque``
     (:class:`pysphysics.bodies.FloatingBody`). The loads are NaN before the first evaluation
     (the initial state's row)."""
 
@@ -208,7 +208,7 @@ class BodyRecorder(PeriodicSampler):
             torque = np.atleast_1d(b.torque)
             loads = ((*b.fluid_force, *torque) if b.loads_known
                      else (math.nan,) * (b.fluid_force.size + torque.size))
-            values = (*b.position, *np.degrees(np.atleast_1d(b.angle)), *b.velocity,
+            values = (*b.position, *np.degrees(np.atleast_1d(b.orientation())), *b.velocity,
                       *np.degrees(np.atleast_1d(b.omega)), *loads)
             row += [f"{v:.9g}" for v in values]
         self.file.write(",".join(row) + "\n")
