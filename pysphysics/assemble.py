@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -251,11 +250,7 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
 def body_shapes(case) -> list:
     """The case's floating bodies' shapes (``[floating]``), sides snapped to the lattice."""
     fl = case.floating
-    mesh = None
-    if fl.mesh_file:
-        mesh = Path(fl.mesh_file).expanduser()
-        if not mesh.is_absolute() and case.source:
-            mesh = Path(case.source).parent / mesh
+    mesh = case.path(fl.mesh_file) if fl.mesh_file else None
     shapes = shapes_from(lambda key: getattr(fl, key), case.case.dimensions, mesh)
     return [snapped(s, case.resolution.dx) for s in shapes]
 

@@ -45,7 +45,7 @@ from .jit import PARALLEL, Specialised
 from .kernels import kernel_gradient
 from .neighbours import cell_coords, row_range
 from .particles import MOTION_ID
-from .terms import (ARTIFICIAL_VISCOSITY, LAMINAR_SPS, LAMINAR_VISCOSITY, artificial_viscosity,
+from .terms import (ARTIFICIAL_VISCOSITY, LAMINAR_VISCOSITY, artificial_viscosity,
                     laminar_viscosity, pair_reciprocals, pressure_term)
 
 #: the degrees of freedom of a 2D body: x, z (translations) and r (rotation about y)

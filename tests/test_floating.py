@@ -155,6 +155,7 @@ def test_a_short_run_records_the_body_and_restarts_bit_for_bit(repo, tmp_path):
     (["floating.free=\"xy\""], ["floating.free"]),
     (["floating.spring_stiffness=[10.0]"], ["floating.spring_anchor_x", "one value per body"]),
     (["floating.hinge_x=[1.0]"], ["floating.hinge_z", "one value per body"]),
+    (["physics.viscosity=\"laminar_sps\""], ["physics.viscosity", "SPS stress"]),
 ])
 def test_bad_floating_bodies_are_refused_with_the_key(repo, keys, words):
     with pytest.raises(CaseError) as e:

@@ -338,10 +338,7 @@ def tank_motion(case, tank_lower, tank_upper) -> TankMotion | None:
 
     def signal(amplitude, period, file, unit):
         if file:
-            path = Path(file).expanduser()
-            if not path.is_absolute() and case.source:
-                path = Path(case.source).parent / path
-            return TabulatedSignal.read(path, unit)
+            return TabulatedSignal.read(case.path(file), unit)
         if amplitude <= 0:
             return None
         stop = tm.cycles * period if tm.cycles > 0 else math.inf

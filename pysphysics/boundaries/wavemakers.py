@@ -9,7 +9,6 @@ that suppresses the spurious free second harmonic (:mod:`pysphysics.waves`).
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 from ..waves import (flap_angle_amplitude, second_order_paddle, stroke_for_height,
                      transfer_function, wavenumber)
@@ -31,10 +30,7 @@ def wavemaker(case) -> tuple[object, dict]:
     depth, d = tank.depth, wm.hinge_depth
     info = {"paddle": wm.paddle, "motion": wm.motion}
     if wm.motion == "file":
-        path = Path(wm.file).expanduser()
-        if not path.is_absolute() and case.source:
-            path = Path(case.source).parent / path
-        signal = TabulatedSignal.read(path, PADDLES[wm.paddle].data["file_unit"])
+        signal = TabulatedSignal.read(case.path(wm.file), PADDLES[wm.paddle].data["file_unit"])
     else:
         k = float(wavenumber(wm.period, depth, g))
         kh = k * depth

@@ -222,6 +222,13 @@ class Node:
         return out
 
 
+def case_path(value: str, source) -> Path:
+    """``value``, a path written in a case file (``source``; None for a case built from a dict),
+    as a path: ``~`` expanded, relative ones against the case file's folder."""
+    p = Path(value).expanduser()
+    return p if p.is_absolute() or source is None else Path(source).parent / p
+
+
 class Case(Node):
     """A validated case: ``case.resolution.dx``, ``case.physics.artificial.alpha``.
 
@@ -244,6 +251,11 @@ class Case(Node):
 
     def __repr__(self) -> str:
         return f"<Case {self.case.name!r} from {str(self.source) if self.source else 'dict'}>"
+
+    def path(self, value: str) -> Path:
+        """A file path the case gives (a motion file, a mesh), resolved against the case file's
+        folder, as its rules read it."""
+        return case_path(value, self.source)
 
     # ----------------------------------------------------------- creation
     @classmethod
@@ -573,9 +585,7 @@ class _Values:
 
     def path(self, value: str) -> Path:
         """A file path given in the case, resolved against the case file's folder."""
-        p = Path(value).expanduser()
-        src = self._ctx.source
-        return p if p.is_absolute() or src is None else Path(src).parent / p
+        return case_path(value, self._ctx.source)
 
     def warn(self, message: str) -> None:
         self.warnings.append(message)

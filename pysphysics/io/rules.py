@@ -319,7 +319,7 @@ def floating_shapes(v) -> list:
 
 
 def rule_floating(v) -> None:
-    """Every list of [floating] has one entry per shape (mass, inertia, springs and hinges may be empty); shapes are boxes and cylinders in 2D, boxes and spheres in 3D (no hinges, and inertias from the shape, in 3D); sizes and densities are positive; each body is at least 2 dx across, inside the tank at least one wall thickness (layers * dx) from its walls and from the other bodies."""
+    """Every list of [floating] has one entry per shape (mass, inertia, springs and hinges may be empty); the viscosity is not laminar_sps; shapes are boxes and cylinders in 2D, boxes and spheres in 3D (no hinges, and inertias from the shape, in 3D); sizes and densities are positive; each body is at least 2 dx across, inside the tank at least one wall thickness (layers * dx) from its walls and from the other bodies."""
     from ..cases.bodies import SHAPES
 
     kinds = v["floating.shapes"].split()
@@ -333,6 +333,10 @@ def rule_floating(v) -> None:
                f"{dim}D the shapes are {' and '.join(SHAPES[dim])}", "floating.shapes",
                "case.dimensions")
     n = len(kinds)
+    if v["physics.viscosity"] == "laminar_sps":
+        v.fail(f"floating bodies take physics.viscosity \"artificial\", \"laminar\" or \"none\", "
+               f"not {v.ref('physics.viscosity')}: the SPS stress on a body is not summed",
+               "physics.viscosity", "floating.shapes")
     if kinds.count("mesh") > 1:
         v.fail(f"{v.ref('floating.shapes')}: at most one \"mesh\" body (floating.mesh_file names "
                f"one surface)", "floating.shapes")
