@@ -19,13 +19,14 @@ Every problem (missing directory, no ``case.toml``, a corrupt frame, an unknown 
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from pysphysics.derived import smoothing_length
 from pysphysics.post.results import Frame, ResultsError, read_frame, series_index
+from pysphysics.post.sph_numpy import RunParameters
 
 __all__ = ["Run", "FrameState", "open_run", "UNITS", "unit_of", "NOT_FIELDS"]
 
@@ -47,19 +48,12 @@ def unit_of(name: str, dim: int = 2) -> str:
 
 
 @dataclass
-class Run:
-    """An opened run directory (see the module docstring)."""
+class Run(RunParameters):
+    """An opened run directory (see the module docstring): the parameters the numpy core reads
+    (:class:`pysphysics.post.sph_numpy.RunParameters`) with the validated case and the frames."""
 
-    path: Path
-    case: object  # pysphysics.io.casefile.Case
-    name: str
-    dim: int
-    kernel: str
-    dx: float
-    h: float
-    rho0: float
-    gravity: float
-    index: list  # [(time, vtu path), ...] from particles.pvd
+    case: object = None  # pysphysics.io.casefile.Case
+    index: list = field(default_factory=list)  # [(time, vtu path), ...] from particles.pvd
 
     @property
     def times(self) -> np.ndarray:
