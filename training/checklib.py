@@ -175,6 +175,23 @@ def pct(x: float) -> str:
     return f"{100 * x:.2f} %"
 
 
+def check_hydrostatic_line(chk: "Checker", name: str, z, p, h: float, depth: float, rho0: float,
+                           g: float, source: str, more: str = ""):
+    """The pressure along a vertical line at t = 0 against rho0 g (depth - z), within 1 % of
+    rho0 g depth, at the points more than 2h from the bed and the surface (where Shepard's
+    interpolation is one-sided); an InputError naming ``source`` (and suggesting ``more``) when
+    fewer than 3 points are there. ``depth`` is the column's 2a in the exercises."""
+    z, p = np.asarray(z, float), np.asarray(p, float)
+    inner = (z >= 2 * h) & (z <= depth - 2 * h) & np.isfinite(p)
+    if inner.sum() < 3:
+        raise InputError(f"{source}: fewer than 3 line points between 2h and 2a - 2h{more}")
+    err = np.abs(p[inner] - rho0 * g * (depth - z[inner])) / (rho0 * g * depth)
+    return chk.check(f"{name} at t = 0: hydrostatic pressure", err.max() < 0.01,
+                     f"largest |p - rho0 g (2a - z)| = {pct(err.max())} of rho0 g 2a over "
+                     f"{int(inner.sum())} points", "< 1.00 %", "the run starts from rest, "
+                     "hydrostatic; Shepard is one-sided only within 2h of the bed and of the surface")
+
+
 def read_frame(path, time: float | None = None, need=()):
     """One particle frame (:func:`pysphysics.post.results.read_frame`) with the point arrays
     ``need`` checked: a ResultsError naming the file if it is unreadable or lacks one of them."""

@@ -47,7 +47,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from checklib import (Checker, InputError, one_run, parser, pct, run_main)  # noqa: E402
+from checklib import (Checker, InputError, check_hydrostatic_line, one_run, parser, pct,  # noqa: E402
+                      run_main)
 from checklib import particle_frames as read_frames  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -248,15 +249,8 @@ def main(argv=None) -> int:
     if np.ptp(xl[first]) > 1e-9 or not (0 < xl[first][0] < a):
         raise InputError(f"{f_line}: the line is not vertical inside the column (0 < x < a): run "
                          f"`{COMMANDS['probe']}`")
-    z0, p0 = zl[first], pl[first]
-    inner = (z0 >= 2 * h) & (z0 <= H - 2 * h) & np.isfinite(p0)
-    if inner.sum() < 3:
-        raise InputError(f"{f_line}: fewer than 3 line points between 2h and 2a - 2h; use more (--n)")
-    err = np.abs(p0[inner] - rho0 * g * (H - z0[inner])) / (rho0 * g * H)
-    chk.check(f"line x = {xl[first][0]:g} at t = 0: hydrostatic pressure", err.max() < 0.01,
-              f"largest |p - rho0 g (2a - z)| = {pct(err.max())} of rho0 g 2a over {int(inner.sum())} "
-              f"points", "< 1.00 %", "the run starts from the hydrostatic state; Shepard is biased "
-              "only within 2h of the bed and the surface")
+    check_hydrostatic_line(chk, f"line x = {xl[first][0]:g}", zl[first], pl[first], h, H, rho0, g,
+                           str(f_line), "; use more (--n)")
 
     # ---- surface: the gauge at x = 0.5 m
     sg = read_csv(f_gauge)

@@ -37,7 +37,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np
-from checklib import Checker, InputError, one_run, parser, pct, run_main
+from checklib import Checker, InputError, check_hydrostatic_line, one_run, parser, pct, run_main
 
 HOW = {"probe_line": "SPH Probe Line (0.5, 0, 0) -> (0.5, 0, 2.2), 111 points, at t = 0 s",
        "surface": "SPH Free Surface at t = 0.4 s",
@@ -126,14 +126,8 @@ def main(argv=None) -> int:
               f"1 Pa / 1e-5) at the {len(x)} points, NaN (dry) at the same points: {nan_p and nan_f}",
               "<= 1", f"the same SPH interpolation at t = {run.times[k0]:g} s; a line saved at "
               "another time differs (move the time slider to 0 before Save Data)")
-    inner = (z >= 2 * h) & (z <= H - 2 * h) & np.isfinite(p_line)
-    if inner.sum() < 3:
-        raise InputError(f"{folder / 'probe_line.csv'}: fewer than 3 points between 2h and 2a - 2h")
-    err = np.abs(p_line[inner] - rho0 * g * (H - z[inner])) / (rho0 * g * H)
-    chk.check(f"probe line x = {x[0]:g} at t = 0: hydrostatic pressure", err.max() < 0.01,
-              f"largest |p - rho0 g (2a - z)| = {pct(err.max())} of rho0 g 2a over {int(inner.sum())} "
-              "points", "< 1.00 %", "the run starts from rest, hydrostatic; Shepard is one-sided "
-              "only within 2h of the bed and of the surface")
+    check_hydrostatic_line(chk, f"probe line x = {x[0]:g}", z, p_line, h, H, rho0, g,
+                           str(folder / "probe_line.csv"))
 
     # ---- SPH Free Surface at t = 0.4 s
     pts = np.c_[surf["Points:0"], surf["Points:2"]]
