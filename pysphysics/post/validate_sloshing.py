@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..cases.geometry import lattice_count
 from ..io.gauges import SURFACE_FILE, read_gauges
 from ..waves import sloshing_period
 
@@ -118,7 +119,8 @@ def run_validation(out, overrides=(), dx: float | None = None, threads=None) -> 
     from ..runner import run_case
 
     base = load_case(CASE, list(overrides) + ([f"resolution.dx={dx}"] if dx else []))
-    length = float(build(base).scene.tank_upper[0])
+    # the tank's inner length as the generator snaps it to the lattice
+    length = lattice_count(base.still_water.tank_length, base.resolution.dx) * base.resolution.dx
     case = load_case(CASE, list(overrides) + validation_overrides(length, dx))
     summary = run_case(case, out=out, threads=threads, overwrite=True)
     result = analyse(case, out, build(case))
