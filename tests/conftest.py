@@ -16,3 +16,17 @@ def refdata():
 @pytest.fixture(scope="session")
 def repo():
     return REPO
+
+
+def block_pyvista(monkeypatch):
+    """Make ``import pyvista`` fail for the rest of the test (the readers' meshio path)."""
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_pyvista(name, *a, **k):
+        if name == "pyvista" or name.startswith("pyvista."):
+            raise ImportError("blocked for test")
+        return real_import(name, *a, **k)
+
+    monkeypatch.setattr(builtins, "__import__", no_pyvista)

@@ -8,6 +8,10 @@ shown, not the walls'. The walls' pressure is set 20 kPa above the hydrostatic o
 takes most of the map and left the fluid one colour (a real dynamic boundary's walls run above the
 fluid too: 24 kPa against 19.5 kPa in the 2D dam break at dx = 0.05 m after 0.01 s).
 
+A run written by 2 MPI ranks (frames as .pvtu with one .vtu piece per rank, one piece empty) is
+opened through its .pvd by a small pvpython script, which must see every particle, the arrays and
+the times of a serial run, and pysphysics_view.py must colour it as it colours a serial run.
+
 Without a display, Debian's pvpython needs an X server even with --force-offscreen-rendering (it
 crashes with SIGSEGV), so the scripts run under ``xvfb-run -a`` (see docs/paraview.md). A missing
 pvpython or xvfb-run skips these tests, except under CI (the environment variable CI set), where it
@@ -16,6 +20,7 @@ is a failure: .ci/run installs both.
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
@@ -26,6 +31,7 @@ import numpy as np
 import pytest
 
 from pysphysics.cli import main
+from pysphysics.io.vtk_output import ParticleSeriesWriter
 from test_post_sample import G, RHO0, hydrostatic_arrays, make_run, tank_particles
 
 REPO = Path(__file__).resolve().parents[1]
@@ -177,3 +183,74 @@ def test_3d_run_with_post_outputs(tmp_path):
     assert origin == "fluid particles at t = 0 s"
     rgb = _pixels(tmp_path / "view.png")
     assert len(np.unique((rgb * 15).round().reshape(-1, 3), axis=0)) > 20  # not one flat colour
+
+
+# pvpython: what ParaView reads from a .pvd, one line of JSON per time, and a lone .pvtu's time
+PVTU_PROBE = r"""
+import json, sys
+from paraview.simple import OpenDataFile, PVDReader
+from paraview import servermanager
+
+reader = PVDReader(FileName=sys.argv[1])
+print("TIMES " + json.dumps(list(reader.TimestepValues)))
+for t in reader.TimestepValues:
+    reader.UpdatePipeline(t)
+    data = servermanager.Fetch(reader)
+    pd, fd = data.GetPointData(), data.GetFieldData().GetArray("TimeValue")
+    arrays = {pd.GetArrayName(i): [pd.GetArray(i).GetNumberOfComponents(), pd.GetArray(i).GetDataTypeAsString()]
+              for i in range(pd.GetNumberOfArrays())}
+    ids = pd.GetArray("Id")
+    print("FRAME " + json.dumps({
+        "time": t, "class": data.GetClassName(), "points": data.GetNumberOfPoints(),
+        "cells": data.GetNumberOfCells(), "arrays": arrays,
+        "scalars": pd.GetScalars().GetName() if pd.GetScalars() else None,
+        "time_value": fd.GetValue(0) if fd else None,
+        "ids": sorted(int(ids.GetValue(i)) for i in range(ids.GetNumberOfTuples())),
+        "pressure": [pd.GetArray("Pressure").GetRange()[k] for k in (0, 1)]}))
+lone = OpenDataFile(sys.argv[2])
+print("LONE " + json.dumps([lone.GetXMLName(), list(lone.TimestepValues)]))
+"""
+
+
+def test_parallel_run_pvtu_frames(tmp_path):
+    """2 ranks: the tank split at x = 0.5 at t = 0, all on rank 1 (rank 0's piece empty) at 0.1 s.
+    ParaView joins the pieces of each .pvtu into the serial run's dataset, at the .pvd's times."""
+    pos, kind = tank_particles(H=H)
+    arrays = _with_wall_load(hydrostatic_arrays(pos, kind, H), pos, kind, H)
+    run_dir = make_run(tmp_path / "run", [])  # case.toml only
+    writers = [ParticleSeriesWriter(run_dir, piece=(r, 2)) for r in range(2)]
+    times = (0.0, 0.1)
+    for t, on_rank0 in zip(times, (pos[0] < 0.5, np.zeros(pos.shape[1], bool))):
+        for r, sel in ((1, ~on_rank0), (0, on_rank0)):
+            writers[r].write(t, pos[:, sel].T, {k: np.asarray(v)[sel] for k, v in arrays.items()})
+    pvtu = run_dir / "particles" / "particles_00001.pvtu"
+    assert pvtu.is_file() and (run_dir / "particles" / "particles_00001_p0001.vtu").is_file()
+
+    script = tmp_path / "probe_pvtu.py"
+    script.write_text(PVTU_PROBE)
+    proc = subprocess.run([*_pvpython(), str(script), str(run_dir / "particles.pvd"), str(pvtu)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    lines = {}
+    for line in proc.stdout.splitlines():
+        key, _, rest = line.partition(" ")
+        lines.setdefault(key, []).append(json.loads(rest) if key in ("TIMES", "FRAME", "LONE") else None)
+    assert lines["TIMES"] == [list(times)], proc.stdout
+    n = pos.shape[1]
+    p32 = np.asarray(arrays["Pressure"], np.float32)
+    for frame, t in zip(lines["FRAME"], times):
+        assert frame["time"] == t and frame["time_value"] == t
+        assert frame["class"] == "vtkUnstructuredGrid" and frame["points"] == frame["cells"] == n
+        assert frame["ids"] == list(range(n))  # every particle, once
+        assert frame["arrays"] == {"Velocity": [3, "float"], "Pressure": [1, "float"], "Density": [1, "float"],
+                                   "Mass": [1, "float"], "Type": [1, "int"], "Id": [1, "int"]}
+        assert frame["scalars"] == "Pressure"
+        assert frame["pressure"] == pytest.approx([float(p32.min()), float(p32.max())], rel=1e-6)
+    assert lines["LONE"] == [["XMLPUnstructuredGridReader", [0.1]]]  # a lone .pvtu knows its time
+
+    out = _view("pysphysics_view.py", run_dir, tmp_path / "view.png")
+    lo, hi, origin = _printed_range(out)
+    assert (lo, hi) == pytest.approx(_fluid_range(arrays, kind), rel=1e-6)
+    assert origin == "fluid particles at t = 0.1 s"
+    warm, cool = _fluid_colours(_pixels(tmp_path / "view.png"))
+    assert warm > 500 and cool > 500, (warm, cool)

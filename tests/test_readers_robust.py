@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pysphysics.io.vtk_output import ParticleSeriesWriter, read_pvd
+from pysphysics.io.vtk_output import ParticleSeriesWriter, read_pvd, write_vtu
 from pysphysics.post.martin_moyce import front_series_from_run
 from pysphysics.post.results import ResultsError, read_frame, read_series, series_index
 
@@ -180,3 +180,117 @@ def test_vtu_without_fluid(tmp_path):
     a["Type"] = np.ones(N, dtype=np.int32)
     f = w.write(0.0, rng.random((N, 2)), a)
     error(front_series_from_run, tmp_path, names=f)
+
+
+# --------------------------------------------------------------------------------------------------
+# parallel frames: a .pvtu listing one .vtu piece per rank
+# --------------------------------------------------------------------------------------------------
+@pytest.fixture
+def prun(tmp_path) -> Path:
+    """A good run directory written by 2 (simulated) ranks, three frames."""
+    rng = np.random.default_rng(8)
+    writers = [ParticleSeriesWriter(tmp_path / "prun", piece=(r, 2)) for r in range(2)]
+    for t in (0.0, 0.05, 0.1):
+        for w in writers:
+            w.write(t, rng.random((N // 2, 2)), _arrays(rng, N // 2))
+    return tmp_path / "prun"
+
+
+def pvtu_file(run: Path, k: int = 1) -> Path:
+    return run / "particles" / f"particles_{k:05d}.pvtu"
+
+
+def piece_file(run: Path, k: int = 1, r: int = 1) -> Path:
+    return run / "particles" / f"particles_{k:05d}_p{r:04d}.vtu"
+
+
+def test_good_parallel_series_reads(prun):
+    frames = read_series(prun)
+    assert [f.time for f in frames] == [0.0, 0.05, 0.1]
+    assert all(f.points.shape == (N, 3) and f.path.suffix == ".pvtu" for f in frames)
+    t, x = front_series_from_run(prun)
+    assert t.tolist() == [0.0, 0.05, 0.1] and np.all(np.isfinite(x))
+
+
+def test_missing_piece(prun):
+    f, piece = pvtu_file(prun), piece_file(prun)
+    piece.unlink()
+    msg = error(read_frame, f, names=f)
+    assert str(piece) in msg and "does not exist" in msg
+    error(read_series, prun, names=piece)
+    error(front_series_from_run, prun, names=f)
+
+
+def test_missing_pvtu(prun):
+    f = pvtu_file(prun)
+    f.unlink()
+    assert "does not exist" in error(read_frame, f, names=f)
+    pvd = prun / "particles.pvd"
+    assert "particles_00001.pvtu" in error(read_pvd, pvd, names=pvd)
+    error(read_series, prun, names=pvd)
+
+
+@pytest.mark.parametrize("keep", [0.2, 0.6, 0.95])
+def test_truncated_pvtu(prun, keep):
+    f = pvtu_file(prun)
+    data = f.read_bytes()
+    f.write_bytes(data[: int(len(data) * keep)])
+    assert "truncated" in error(read_frame, f, names=f)
+    error(read_series, prun, names=f)
+    error(front_series_from_run, prun, names=f)
+
+
+@pytest.mark.parametrize("content, says", [
+    (b"", "empty"),
+    (b"\x89PNG\r\n\x1a\n garbage", "XML"),
+    (b'<?xml version="1.0"?><VTKFile type="UnstructuredGrid"><UnstructuredGrid/></VTKFile>', "PUnstructuredGrid"),
+    (b'<?xml version="1.0"?><VTKFile type="PUnstructuredGrid"><PUnstructuredGrid/></VTKFile>', "no <Piece>"),
+    (b'<?xml version="1.0"?><VTKFile type="PUnstructuredGrid"><PUnstructuredGrid><Piece/></PUnstructuredGrid>'
+     + b'</VTKFile>', "Source"),
+    (b'<?xml version="1.0"?><VTKFile type="PUnstructuredGrid"><PUnstructuredGrid><PPointData>'
+     + b'<PDataArray type="Float32" Name="Pressure" NumberOfComponents="x"/></PPointData>'
+     + b'<Piece Source="particles_00001_p0000.vtu"/></PUnstructuredGrid></VTKFile>', "components"),
+])
+def test_corrupt_pvtu(prun, content, says):
+    f = pvtu_file(prun)
+    f.write_bytes(content)
+    assert says in error(read_frame, f, names=f)
+    error(read_series, prun, names=f)
+
+
+def test_corrupt_piece(prun):
+    f, piece = pvtu_file(prun), piece_file(prun)
+    data = piece.read_bytes()
+    piece.write_bytes(data[: len(data) // 2])
+    msg = error(read_frame, f, names=f)
+    assert str(piece) in msg and "truncated" in msg
+    error(read_series, prun, names=piece)
+
+
+@pytest.mark.parametrize("change", ["drop Density", "float64", "3D velocity"])
+def test_piece_arrays_disagree(prun, change):
+    """A piece whose arrays are not the ones the .pvtu declares (missing, another type, other
+    components), as a rank with other arrays would write."""
+    f, piece = pvtu_file(prun), piece_file(prun)
+    rng = np.random.default_rng(3)
+    a = _arrays(rng, N // 2)
+    kw = {}
+    if change == "drop Density":
+        del a["Density"]
+    elif change == "float64":
+        kw["float_dtype"] = np.float64
+    else:
+        a["Velocity"] = rng.random((N // 2, 4))
+    write_vtu(piece, rng.random((N // 2, 2)), a, time=0.05, int_dtype=np.int32, **kw)
+    msg = error(read_frame, f, names=f)
+    assert str(piece) in msg and "disagrees" in msg
+    error(read_series, prun, names=f)
+
+
+def test_piece_of_another_time(prun):
+    """A piece left from another frame (an earlier run on more ranks, a frame dropped at a restart)."""
+    f, piece = pvtu_file(prun), piece_file(prun)
+    piece.write_bytes(piece_file(prun, k=2).read_bytes())
+    msg = error(read_frame, f, names=f)
+    assert "different times" in msg and str(piece) in msg
+    error(read_series, prun, names=f)

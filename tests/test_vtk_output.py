@@ -5,6 +5,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from conftest import block_pyvista
 
 from pysphysics.io.vtk_output import ParticleSeriesWriter, read_pvd, write_vtu
 from pysphysics.post.results import points_2d, read_frame, read_series, vector_2d
@@ -124,19 +125,11 @@ def test_results_reader_and_2d_helpers(tmp_path):
 
 
 def test_results_reader_without_pyvista(tmp_path, monkeypatch):
-    import builtins
 
     rng = np.random.default_rng(2)
     pts, arr = _frame(rng, 30, 2)
     ParticleSeriesWriter(tmp_path).write(0.125, pts, arr)
-    real_import = builtins.__import__
-
-    def no_pyvista(name, *a, **k):
-        if name == "pyvista" or name.startswith("pyvista."):
-            raise ImportError("blocked for test")
-        return real_import(name, *a, **k)
-
-    monkeypatch.setattr(builtins, "__import__", no_pyvista)
+    block_pyvista(monkeypatch)
     (fr,) = read_series(tmp_path)
     assert fr.time == 0.125
     np.testing.assert_allclose(points_2d(fr), pts, rtol=1e-6)

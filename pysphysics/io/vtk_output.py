@@ -6,6 +6,14 @@ Layout of a run directory written by :class:`ParticleSeriesWriter`::
     <run_dir>/particles/particles_00000.vtu      frame 0
     <run_dir>/particles/particles_00001.vtu      frame 1 ...
 
+and of a run on several MPI ranks (``ParticleSeriesWriter(..., piece=(rank, n_pieces))``), where
+each rank writes its own particles and the ``.pvtu`` lists the pieces of a frame::
+
+    <run_dir>/particles.pvd                      collection: physical time -> .pvtu (rank 0 writes it)
+    <run_dir>/particles/particles_00000.pvtu     frame 0: the list of its pieces (rank 0)
+    <run_dir>/particles/particles_00000_p0000.vtu  frame 0, rank 0's particles
+    <run_dir>/particles/particles_00000_p0001.vtu  frame 0, rank 1's particles ...
+
 Why this format (see ``shared/DESIGN.md``, "Output for ParaView"):
 
 * The ``.pvd`` ``timestep`` attribute is the *physical* time (SPHysics wrote the frame index, so
@@ -23,6 +31,11 @@ Why this format (see ``shared/DESIGN.md``, "Output for ParaView"):
   ``(vx, vz) -> (vx, 0, vz)``.
 * Floating-point data are stored as float32 by default (half the disk, ample for viewing; the
   solver keeps float64), integers as int32 (int64 only if the values do not fit), booleans as uint8.
+* A parallel frame is a VTK ``PUnstructuredGrid`` (``.pvtu``): ParaView's reader joins its pieces
+  into one dataset, so it shows what a serial run's ``.vtu`` shows. Its ``PPointData`` declares
+  exactly the arrays, types and components the pieces hold (the same conversion code chooses
+  both), and the pieces store integers as int32 whatever their values, so that no rank's choice
+  can differ from the one rank 0 declared.
 * The XML is written directly (VTK XML format version 1.0, inline base64 "binary" data, zlib
   compressed in 32 KiB blocks, ``header_type="UInt64"``): the layout ParaView's own writer uses,
   readable by VTK/pyvista and meshio, with no dependency beyond numpy and the standard library.
@@ -30,7 +43,7 @@ Why this format (see ``shared/DESIGN.md``, "Output for ParaView"):
   still knows its time.
 
 Reference for the file format: "VTK File Formats", VTK User's Guide (Kitware), section on XML
-formats (``UnstructuredGrid``, ``Collection``) and the ``vtkZLibDataCompressor`` block header.
+formats (``UnstructuredGrid``, ``PUnstructuredGrid``, ``Collection``) and the ``vtkZLibDataCompressor`` block header.
 """
 
 from __future__ import annotations
@@ -49,7 +62,7 @@ import numpy as np
 
 from .files import atomic_write_text
 
-__all__ = ["ParticleSeriesWriter", "ResultsError", "read_pvd", "write_vtu", "pad_to_3d"]
+__all__ = ["ParticleSeriesWriter", "ResultsError", "read_pvd", "write_vtu", "write_pvtu", "pad_to_3d"]
 
 
 class ResultsError(ValueError):
@@ -59,6 +72,7 @@ class ResultsError(ValueError):
     (:mod:`pysphysics.post.results`) import it from below."""
 
 VTK_VERTEX = 1
+_PIECE_INT = np.dtype("<i4")  # the integers of a parallel frame's pieces, whatever their values
 _BLOCK_SIZE = 32768  # uncompressed bytes per zlib block (VTK's default)
 
 _VTK_TYPE_NAMES = {
@@ -90,12 +104,19 @@ def pad_to_3d(values: np.ndarray) -> np.ndarray:
     return out
 
 
-def _disk_array(values: np.ndarray, float_dtype: np.dtype) -> np.ndarray:
-    """Convert to the little-endian dtype stored on disk (floats -> float_dtype, ints -> int32)."""
+def _disk_array(values: np.ndarray, float_dtype: np.dtype, int_dtype=None) -> np.ndarray:
+    """Convert to the little-endian dtype stored on disk (floats -> float_dtype, ints -> int32, or
+    int64 if the values do not fit; ``int_dtype`` given: ints -> that, an error if they do not fit)."""
     values = np.asarray(values)
     kind = values.dtype.kind
     if kind == "b":
         return np.ascontiguousarray(values, dtype="<u1")
+    if kind in "iu" and int_dtype is not None:
+        int_dtype = np.dtype(int_dtype).newbyteorder("<")
+        info = np.iinfo(int_dtype)
+        if values.size and (values.min() < info.min or values.max() > info.max):
+            raise ValueError(f"integer array does not fit in {int_dtype.name}")
+        return np.ascontiguousarray(values, dtype=int_dtype)
     if kind in "iu":
         if values.size == 0 or (
             values.min() >= np.iinfo(np.int32).min and values.max() <= np.iinfo(np.int32).max
@@ -153,30 +174,52 @@ def field_data_block(time: float | None, level: int, indent: str) -> list[str]:
             f"{indent}</FieldData>\n"]
 
 
-def point_data_block(arrays, n: int, two_d: bool, float_dtype, level: int, indent: str) -> list[str]:
-    """``<PointData>`` of n points: (n,) scalars, (n, D) vectors ((n, 2) padded to 3 components in
-    2D, (n, 1) flattened); the first float scalar and the first vector are the active ones."""
-    body, scalars, vectors = [], None, None
-    for name, values in (arrays or {}).items():
-        v = np.asarray(values)
-        if v.ndim not in (1, 2) or v.shape[0] != n:
-            raise ValueError(f"array {name!r} has shape {v.shape}; expected ({n},) or ({n}, D)")
-        if v.ndim == 2 and v.shape[1] == 1:
-            v = v[:, 0]
-        if two_d and v.ndim == 2 and v.shape[1] == 2:
-            v = pad_to_3d(v)
-        v = _disk_array(v, float_dtype)
-        if v.ndim == 1 and scalars is None and v.dtype.kind == "f":
-            scalars = name
-        if v.ndim == 2 and v.shape[1] == 3 and vectors is None:
-            vectors = name
-        body.append(_data_array(name, v, level, indent + "  "))
+def _point_array(name: str, values, n: int | None, two_d: bool, float_dtype, int_dtype=None) -> np.ndarray:
+    """The array as stored on disk: (n,) scalar or (n, D) vector ((n, 2) padded to 3 components in
+    2D, (n, 1) flattened), in its disk dtype. ``n`` None: any length (a declaration's example)."""
+    v = np.asarray(values)
+    if v.ndim not in (1, 2) or (n is not None and v.shape[0] != n):
+        raise ValueError(f"array {name!r} has shape {v.shape}; expected ({n},) or ({n}, D)")
+    if v.ndim == 2 and v.shape[1] == 1:
+        v = v[:, 0]
+    if two_d and v.ndim == 2 and v.shape[1] == 2:
+        v = pad_to_3d(v)
+    try:
+        return _disk_array(v, float_dtype, int_dtype)
+    except ValueError as exc:
+        raise ValueError(f"array {name!r}: {exc}") from None
+
+
+def _active_attributes(disk_arrays: Mapping[str, np.ndarray]) -> str:
+    """`` Scalars=... Vectors=...``: the first float scalar and the first 3-vector are the active
+    ones (what ParaView colours by and glyphs with at first)."""
+    scalars = next((k for k, v in disk_arrays.items() if v.ndim == 1 and v.dtype.kind == "f"), None)
+    vectors = next((k for k, v in disk_arrays.items() if v.ndim == 2 and v.shape[1] == 3), None)
     active = ""
     if scalars is not None:
         active += f" Scalars={quoteattr(scalars)}"
     if vectors is not None:
         active += f" Vectors={quoteattr(vectors)}"
-    return [f"{indent}<PointData{active}>\n", *body, f"{indent}</PointData>\n"]
+    return active
+
+
+def point_data_block(arrays, n: int, two_d: bool, float_dtype, level: int, indent: str,
+                     int_dtype=None) -> list[str]:
+    """``<PointData>`` of n points: (n,) scalars, (n, D) vectors ((n, 2) padded to 3 components in
+    2D, (n, 1) flattened); the first float scalar and the first vector are the active ones.
+    ``int_dtype``: see :func:`_disk_array`."""
+    disk = {name: _point_array(name, values, n, two_d, float_dtype, int_dtype)
+            for name, values in (arrays or {}).items()}
+    body = [_data_array(name, v, level, indent + "  ") for name, v in disk.items()]
+    return [f"{indent}<PointData{_active_attributes(disk)}>\n", *body, f"{indent}</PointData>\n"]
+
+
+def _disk_float_dtype(float_dtype) -> np.dtype:
+    float_dtype = np.dtype(float_dtype).newbyteorder("<")
+    if float_dtype not in (np.dtype("<f4"), np.dtype("<f8")):
+        raise ValueError("float_dtype must be float32 or float64")
+    return float_dtype
+
 
 def write_vtu(
     path: str | os.PathLike,
@@ -186,17 +229,19 @@ def write_vtu(
     time: float | None = None,
     float_dtype=np.float32,
     compression_level: int = 6,
+    int_dtype=None,
 ) -> Path:
     """Write one particle frame as a binary, zlib-compressed VTK ``.vtu`` (atomically).
 
-    ``points`` is ``(N, 2)`` — ``(x, z)``, written as ``(x, 0, z)`` — or ``(N, 3)``. ``arrays`` maps
-    names to ``(N,)`` or ``(N, D)`` point arrays; in a 2D run ``(N, 2)`` arrays are padded to
-    ``(N, 3)`` like the points. ``time`` (if given) is stored as the ``TimeValue`` field array.
+    ``points`` is ``(N, 2)`` — ``(x, z)``, written as ``(x, 0, z)`` — or ``(N, 3)``; N may be 0 (a
+    rank without particles writes an empty piece). ``arrays`` maps names to ``(N,)`` or ``(N, D)``
+    point arrays; in a 2D run ``(N, 2)`` arrays are padded to ``(N, 3)`` like the points. ``time``
+    (if given) is stored as the ``TimeValue`` field array. Integer arrays are stored as int32, or
+    int64 if their values need it; ``int_dtype`` fixes the type instead (the pieces of a parallel
+    frame: all must match the ``.pvtu``), and values that do not fit are a ``ValueError``.
     """
     path = Path(path)
-    float_dtype = np.dtype(float_dtype).newbyteorder("<")
-    if float_dtype not in (np.dtype("<f4"), np.dtype("<f8")):
-        raise ValueError("float_dtype must be float32 or float64")
+    float_dtype = _disk_float_dtype(float_dtype)
     pts = np.asarray(points)
     if pts.ndim != 2 or pts.shape[1] not in (2, 3):
         raise ValueError(f"points must have shape (N, 2) or (N, 3), got {pts.shape}")
@@ -215,7 +260,7 @@ def write_vtu(
     ]
     lines += field_data_block(time, level, "    ")
     lines.append(f'    <Piece NumberOfPoints="{n}" NumberOfCells="{n}">\n')
-    lines += point_data_block(arrays, n, two_d, float_dtype, level, "      ")
+    lines += point_data_block(arrays, n, two_d, float_dtype, level, "      ", int_dtype)
 
     lines.append("      <Points>\n")
     lines.append(_data_array("Points", pts3, level, "        "))
@@ -233,11 +278,85 @@ def write_vtu(
     return path
 
 
+def _declared_array(name: str, spec, two_d: bool, float_dtype, int_dtype) -> np.ndarray:
+    """An empty array of what :func:`write_vtu` stores for ``spec``: an example array (any number
+    of points) or ``(dtype, ncomponents)``, converted by the same code as the pieces' arrays."""
+    if isinstance(spec, tuple) and len(spec) == 2 and isinstance(spec[1], (int, np.integer)):
+        try:
+            dtype = np.dtype(spec[0])
+        except TypeError:
+            dtype = None
+        if dtype is not None:
+            ncomp = int(spec[1])
+            if ncomp < 1:
+                raise ValueError(f"array {name!r}: NumberOfComponents must be >= 1, got {ncomp}")
+            spec = np.zeros((0,) if ncomp == 1 else (0, ncomp), dtype=dtype)
+    return _point_array(name, spec, None, two_d, float_dtype, int_dtype)
+
+
+def write_pvtu(
+    path: str | os.PathLike,
+    pieces: Sequence[str],
+    arrays: Mapping[str, object] | None = None,
+    *,
+    two_d: bool,
+    time: float | None = None,
+    float_dtype=np.float32,
+    int_dtype=None,
+    compression_level: int = 6,
+) -> Path:
+    """Write the ``.pvtu`` (VTK ``PUnstructuredGrid``) that joins the ``.vtu`` pieces of one frame
+    (atomically); the pieces themselves are written by :func:`write_vtu`, one per rank.
+
+    ``pieces``: the pieces' file names, relative to the folder of ``path`` (as VTK resolves them),
+    in the order the points are to be joined. ``arrays``: the point arrays of every piece, by name,
+    each an example array (a rank's own ``(N,)`` / ``(N, D)`` array, any N, 0 included) or
+    ``(dtype, ncomponents)`` with ncomponents as passed to :func:`write_vtu` (2 in a 2D run
+    becomes 3). The declarations (types, ``NumberOfComponents``, active scalars and vectors) are
+    what :func:`write_vtu` writes for those arrays with the same ``two_d`` (points ``(N, 2)``),
+    ``float_dtype`` and ``int_dtype`` — pass the pieces' ``int_dtype``: without it an example's
+    integers are declared as its values need, a spec's as int32. ``time`` is stored as the
+    ``TimeValue`` field array, as in a ``.vtu`` (VTK's reader takes the time of a ``.pvtu`` opened
+    alone from it; in a series the ``.pvd``'s timestep is the time).
+    """
+    path = Path(path)
+    float_dtype = _disk_float_dtype(float_dtype)
+    pieces = [str(p) for p in pieces]
+    if not pieces:
+        raise ValueError("a .pvtu needs at least one piece")
+    level = int(compression_level)
+    disk = {name: _declared_array(name, spec, bool(two_d), float_dtype, int_dtype)
+            for name, spec in (arrays or {}).items()}
+    lines = [
+        '<?xml version="1.0"?>\n',
+        '<VTKFile type="PUnstructuredGrid" version="1.0" byte_order="LittleEndian" '
+        'header_type="UInt64" compressor="vtkZLibDataCompressor">\n',
+        '  <PUnstructuredGrid GhostLevel="0">\n',
+    ]
+    lines += field_data_block(time, level, "    ")
+    lines.append(f"    <PPointData{_active_attributes(disk)}>\n")
+    for name, v in disk.items():
+        ncomp = "" if v.ndim == 1 else f' NumberOfComponents="{v.shape[1]}"'
+        lines.append(f'      <PDataArray type="{_VTK_TYPE_NAMES[v.dtype]}" Name={quoteattr(name)}{ncomp}/>\n')
+    lines.append("    </PPointData>\n")
+    lines.append("    <PPoints>\n")
+    lines.append(f'      <PDataArray type="{_VTK_TYPE_NAMES[float_dtype]}" Name="Points" NumberOfComponents="3"/>\n')
+    lines.append("    </PPoints>\n")
+    lines += [f"    <Piece Source={quoteattr(p)}/>\n" for p in pieces]
+    lines.append("  </PUnstructuredGrid>\n</VTKFile>\n")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, "".join(lines))
+    return path
+
+
 # --------------------------------------------------------------------------------------------------
 # PVD collection
 # --------------------------------------------------------------------------------------------------
 def read_pvd(pvd_path: str | os.PathLike) -> list[tuple[float, Path]]:
     """Return ``[(time, absolute path of the dataset file), ...]`` from a ``.pvd`` collection.
+
+    The dataset files are ``.vtu`` frames, or a parallel run's ``.pvtu`` frames (a ``.pvtu``'s
+    pieces are checked by the frame reader, :func:`pysphysics.post.results.read_frame`).
 
     Entries are returned in file order; relative ``file`` attributes are resolved against the
     directory holding the ``.pvd`` (as ParaView does). The input is not trusted: a missing, empty
@@ -268,13 +387,12 @@ def _is_file(path: Path) -> bool:
         return False
 
 
-def _read_pvd_raw(pvd_path: Path) -> list[tuple[float, str]]:
-    """``[(timestep, file attribute), ...]`` of a ``.pvd``; raises ResultsError (a ValueError)
-    if the file is missing, empty, not XML or not a well-formed VTK Collection."""
-
-    what = f"PVD file '{pvd_path}'"
+def read_xml_root(path: Path, what: str, not_xml: str):
+    """The XML root element of ``path``; a :class:`ResultsError` starting with ``what`` when the
+    file is missing, unreadable, empty or not XML (``not_xml``: the message's end, ``{}`` the
+    parser's words)."""
     try:
-        data = pvd_path.read_bytes()
+        data = path.read_bytes()
     except FileNotFoundError:
         raise ResultsError(f"{what} does not exist.") from None
     except IsADirectoryError:
@@ -284,9 +402,17 @@ def _read_pvd_raw(pvd_path: Path) -> list[tuple[float, str]]:
     if not data.strip():
         raise ResultsError(f"{what} is empty.")
     try:
-        root = ET.fromstring(data)
+        return ET.fromstring(data)
     except ET.ParseError as exc:
-        raise ResultsError(f"{what} is not valid XML ({exc}); it may be truncated or not a .pvd.") from None
+        raise ResultsError(f"{what} " + not_xml.format(exc)) from None
+
+
+def _read_pvd_raw(pvd_path: Path) -> list[tuple[float, str]]:
+    """``[(timestep, file attribute), ...]`` of a ``.pvd``; raises ResultsError (a ValueError)
+    if the file is missing, empty, not XML or not a well-formed VTK Collection."""
+
+    what = f"PVD file '{pvd_path}'"
+    root = read_xml_root(pvd_path, what, "is not valid XML ({}); it may be truncated or not a .pvd.")
     if root.tag != "VTKFile" or root.get("type") != "Collection":
         raise ResultsError(f"{what} is not a VTK Collection (.pvd) file (its root element is "
                            f"<{root.tag[:40]}> of type {root.get('type')!r:.40}).")
@@ -337,6 +463,15 @@ class ParticleSeriesWriter:
 
     Parameters: ``float_dtype`` (float32 default, or float64) is the on-disk float precision;
     ``compression_level`` is the zlib level (1 fastest … 9 smallest).
+
+    A run on several MPI ranks gives every rank its writer with ``piece=(rank, n_pieces)`` (the
+    same ``run_dir``, name, start and ``existing`` on all): each :meth:`write` then stores the
+    rank's particles as ``<subdir>/<name>_NNNNN_pRRRR.vtu`` (``RRRR`` = rank), rank 0 also the
+    frame ``<subdir>/<name>_NNNNN.pvtu`` listing the n_pieces pieces, and only rank 0 writes the
+    ``.pvd``, whose entries then name the ``.pvtu`` files. Every rank keeps the same list of
+    frames (:attr:`frames`, :attr:`last_time`). ``piece=(0, 1)`` or None: the serial files.
+    The pieces store integers as int32 (a larger value is a ``ValueError``), so that the types
+    rank 0 declares hold for every rank's piece.
     """
 
     def __init__(
@@ -349,9 +484,14 @@ class ParticleSeriesWriter:
         subdir: str = "particles",
         float_dtype=np.float32,
         compression_level: int = 6,
+        piece: tuple[int, int] | None = None,
     ):
         if not re.fullmatch(r"[A-Za-z0-9_.\-]+", name):
             raise ValueError(f"series name {name!r} must be a plain file-name stem")
+        rank, n_pieces = (0, 1) if piece is None else (int(piece[0]), int(piece[1]))
+        if n_pieces < 1 or not 0 <= rank < n_pieces:
+            raise ValueError(f"piece must be (rank, n_pieces) with 0 <= rank < n_pieces, got {piece!r}")
+        self.rank, self.n_pieces = rank, n_pieces
         self.run_dir = Path(run_dir)
         self.name = name
         self.subdir = subdir
@@ -382,7 +522,9 @@ class ParticleSeriesWriter:
 
         Frames with time greater than ``restart_time`` (e.g. written after the checkpoint the run
         restarts from) are dropped from the collection; numbering resumes after the highest frame
-        number kept, so new frames overwrite the dropped files.
+        number kept, so new frames overwrite the dropped files. The frames kept may be ``.vtu`` or
+        ``.pvtu`` (a run restarted on another number of ranks, serial included: pass ``piece``
+        among ``kwargs``). On several ranks, every rank must reopen before rank 0 writes.
         """
         run_dir = Path(run_dir)
         pvd = run_dir / f"{name}.pvd"
@@ -391,7 +533,7 @@ class ParticleSeriesWriter:
         entries = _read_pvd_raw(pvd)  # files as written: relative to run_dir (or absolute)
         if restart_time is not None:
             entries = [(t, f) for t, f in entries if t <= restart_time]
-        pat = re.compile(re.escape(name) + r"_(\d+)\.vtu$")
+        pat = re.compile(re.escape(name) + r"_(\d+)\.p?vtu$")
         numbers = [int(m.group(1)) for _, f in entries if (m := pat.search(f))]
         start = max(numbers) + 1 if numbers else len(entries)
         return cls(run_dir, name, start_frame=start, existing=entries, **kwargs)
@@ -421,11 +563,18 @@ class ParticleSeriesWriter:
         return f.as_posix()
 
     # -- writing ---------------------------------------------------------------------------------
-    def write(self, time: float, points: np.ndarray, arrays: Mapping[str, np.ndarray]) -> Path:
+    def write(self, time: float, points: np.ndarray, arrays: Mapping[str, np.ndarray], *,
+              index: bool = True) -> Path:
         """Write one frame at physical ``time`` (s) and rewrite the ``.pvd``; return the ``.vtu`` path.
 
         ``points``: ``(N, 2)`` (x, z) or ``(N, 3)``; ``arrays``: name -> ``(N,)`` or ``(N, D)``.
         The solver passes ``Velocity``, ``Pressure``, ``Density``, ``Mass``, ``Type``, ``Id``.
+
+        With ``piece`` (n_pieces > 1): this rank's piece (N may be 0), and on rank 0 the ``.pvtu``
+        (declaring rank 0's arrays: every rank passes the same names and components) and the
+        ``.pvd``; returns the ``.pvtu`` on rank 0, the piece on the others. Rank 0 does not wait for
+        the other ranks' pieces: to keep "the ``.pvd`` lists only complete frames" across a kill,
+        call with ``index=False``, wait for all ranks (a barrier), then :meth:`write_index` on rank 0.
         """
         time = float(time)
         if not math.isfinite(time):
@@ -435,16 +584,47 @@ class ParticleSeriesWriter:
                 f"time {time!r} is not after the last frame's time {self._entries[-1][0]!r}; "
                 "to restart a series use ParticleSeriesWriter.reopen(run_dir, restart_time=...)"
             )
-        rel = f"{self.subdir}/{self.name}_{self.frame:05d}.vtu"
-        path = write_vtu(
-            self.run_dir / rel,
-            points,
-            arrays,
-            time=time,
-            float_dtype=self.float_dtype,
-            compression_level=self.compression_level,
-        )
+        stem = f"{self.name}_{self.frame:05d}"
+        if self.n_pieces == 1:
+            rel = f"{self.subdir}/{stem}.vtu"
+            path = write_vtu(
+                self.run_dir / rel,
+                points,
+                arrays,
+                time=time,
+                float_dtype=self.float_dtype,
+                compression_level=self.compression_level,
+            )
+        else:
+            rel = f"{self.subdir}/{stem}.pvtu"
+            pieces = [f"{stem}_p{r:04d}.vtu" for r in range(self.n_pieces)]
+            path = write_vtu(
+                self.run_dir / self.subdir / pieces[self.rank],
+                points,
+                arrays,
+                time=time,
+                float_dtype=self.float_dtype,
+                compression_level=self.compression_level,
+                int_dtype=_PIECE_INT,
+            )
+            if self.rank == 0:
+                path = write_pvtu(
+                    self.run_dir / rel,
+                    pieces,
+                    arrays,
+                    two_d=np.shape(points)[1] == 2,
+                    time=time,
+                    float_dtype=self.float_dtype,
+                    int_dtype=_PIECE_INT,
+                    compression_level=self.compression_level,
+                )
         self._entries.append((time, rel))
         self.frame += 1
-        atomic_write_text(self.pvd_path, _pvd_text(self._entries))
+        if index:
+            self.write_index()
         return path
+
+    def write_index(self) -> None:
+        """Rewrite the ``.pvd`` listing every frame written so far (rank 0 only; no-op elsewhere)."""
+        if self.rank == 0:
+            atomic_write_text(self.pvd_path, _pvd_text(self._entries))

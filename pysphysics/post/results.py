@@ -3,13 +3,19 @@
 The ``.pvd`` index is parsed here with ``xml.etree`` (so the times are exactly the physical times
 the writer stored); each ``.vtu`` is read with pyvista/VTK when pyvista is importable (fast C++
 reader) and with meshio otherwise (a hard dependency of the package; meshio 5.3 cannot read a
-frame with zero particles, VTK can).
+frame with zero particles, so such a frame's empty arrays are made from its XML declarations).
+
+A frame of a parallel run is a ``.pvtu`` listing one ``.vtu`` piece per rank: its XML is parsed
+here, each piece read as above, and the points and arrays joined in the order of the pieces, so
+that a frame reads the same whatever the number of ranks that wrote it.
 
 Points come back as stored, ``(N, 3)``; for a 2D run the middle (y) column is zero and
 :func:`points_2d` / :func:`vector_2d` give back the solver's ``(x, z)`` layout.
 
-Nothing read is trusted: a missing, empty, truncated or corrupt ``.vtu`` or ``.pvd``, a ``.pvd``
-that lists no frames or names missing files, and a run directory without a ``.pvd`` all raise
+Nothing read is trusted: a missing, empty, truncated or corrupt ``.vtu``, ``.pvtu`` or ``.pvd``,
+a ``.pvd`` that lists no frames or names missing files, a ``.pvtu`` naming a missing piece or
+whose pieces' arrays or times disagree with it or each other, and a run directory without a
+``.pvd`` all raise
 :class:`ResultsError` (a ``ValueError``) with one sentence naming the file and what is wrong.
 """
 
@@ -25,7 +31,7 @@ from typing import Iterator
 
 import numpy as np
 
-from pysphysics.io.vtk_output import ResultsError, read_pvd
+from pysphysics.io.vtk_output import ResultsError, read_pvd, read_xml_root
 
 __all__ = ["ResultsError", "Frame", "read_frame", "iter_series", "read_series", "series_index", "points_2d",
            "vector_2d", "require_arrays", "FRAME_COMPONENTS"]
@@ -49,6 +55,11 @@ class Frame:
 
 def _check_vtu_file(path: Path) -> int:
     """Check that ``path`` is a complete VTK XML UnstructuredGrid file; return its number of points."""
+    return _check_vtu_root(path)[0]
+
+
+def _check_vtu_root(path: Path):
+    """:func:`_check_vtu_file`'s checks; returns (number of points, the XML root)."""
     try:
         size = path.stat().st_size
     except FileNotFoundError:
@@ -80,7 +91,7 @@ def _check_vtu_file(path: Path) -> int:
         raise ResultsError(f"VTU file '{path}' is corrupt: a <Piece> has no valid NumberOfPoints.") from None
     if n < 0:
         raise ResultsError(f"VTU file '{path}' is corrupt: it has a negative NumberOfPoints.")
-    return n
+    return n, root
 
 
 _RAW = b'<AppendedData encoding="raw"'
@@ -115,7 +126,7 @@ def require_arrays(frame: Frame, names) -> None:
     missing = [n for n in names if n not in frame.arrays]
     if missing:
         have = ", ".join(sorted(frame.arrays)) or "none"
-        raise ResultsError(f"VTU file '{frame.path}' is not a pysphysics particle frame: it has no "
+        raise ResultsError(f"{_kind(frame.path)} file '{frame.path}' is not a pysphysics particle frame: it has no "
                            f"{', '.join(repr(n) for n in missing)} point array"
                            f"{'s' * (len(missing) > 1)} (its point arrays: {have}).")
     for n in names:
@@ -123,9 +134,14 @@ def require_arrays(frame: Frame, names) -> None:
         comps = 1 if a.ndim == 1 else int(np.prod(a.shape[1:]))
         want = FRAME_COMPONENTS.get(n, comps)
         if comps != want:
-            raise ResultsError(f"VTU file '{frame.path}' is not a pysphysics particle frame: its "
+            raise ResultsError(f"{_kind(frame.path)} file '{frame.path}' is not a pysphysics particle frame: its "
                                f"point array {n!r} has {comps} components, a particle frame's has "
                                f"{want}.")
+
+
+def _kind(path) -> str:
+    """"PVTU" for a parallel frame, "VTU" otherwise: the word the messages name a frame file by."""
+    return "PVTU" if path is not None and Path(path).suffix.lower() == ".pvtu" else "VTU"
 
 
 def _first_line(text: str) -> str:
@@ -139,8 +155,35 @@ def _drop_pyvista_records(record: logging.LogRecord) -> bool:
     return "pyvista" not in record.pathname
 
 
+#: numpy dtypes of the VTK XML type names (DataArray / PDataArray ``type``)
+_VTK_DTYPES = {name: np.dtype(code) for name, code in (
+    ("Int8", "i1"), ("UInt8", "u1"), ("Int16", "i2"), ("UInt16", "u2"), ("Int32", "i4"), ("UInt32", "u4"),
+    ("Int64", "i8"), ("UInt64", "u8"), ("Float32", "f4"), ("Float64", "f8"))}
+
+
+def _empty_vtu(path: Path, root) -> tuple[np.ndarray, dict[str, np.ndarray], None]:
+    """The points and point arrays of a VTU of 0 points, from its declarations (meshio cannot read
+    one); its TimeValue is not decoded (the series' time stands)."""
+    def empty(el, ncomp_default=1):
+        dtype = _VTK_DTYPES.get(el.get("type", ""))
+        try:
+            ncomp = int(el.get("NumberOfComponents", ncomp_default))
+        except ValueError:
+            ncomp = 0
+        if dtype is None or ncomp < 1:
+            raise ResultsError(f"VTU file '{path}' is corrupt: its array {el.get('Name')!r:.40} has type "
+                               f"{el.get('type')!r:.20} and {el.get('NumberOfComponents')!r:.20} components.")
+        return np.zeros((0,) if ncomp == 1 else (0, ncomp), dtype)
+
+    piece = root.find("./UnstructuredGrid/Piece")
+    pts_el = piece.find("./Points/DataArray")
+    pts = empty(pts_el, 3) if pts_el is not None else np.zeros((0, 3))
+    arrays = {el.get("Name"): empty(el) for el in piece.findall("./PointData/DataArray") if el.get("Name")}
+    return pts, arrays, None
+
+
 def _read_vtu(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray], float | None]:
-    n = _check_vtu_file(path)
+    n, root = _check_vtu_root(path)
     try:
         import pyvista as pv
     except ImportError:  # pragma: no cover - exercised only without pyvista
@@ -164,6 +207,8 @@ def _read_vtu(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray], float | No
             pts = np.array(mesh.points)
             arrays = {k: np.array(mesh.point_data[k]) for k in mesh.point_data.keys()}
             tv = mesh.field_data["TimeValue"] if "TimeValue" in mesh.field_data else None
+        elif n == 0:
+            pts, arrays, tv = _empty_vtu(path, root)
         else:
             import meshio
 
@@ -191,10 +236,92 @@ def _read_vtu(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray], float | No
     return pts, arrays, t
 
 
+def _pvtu_root(path: Path):
+    """The XML root of ``path``, checked to be a VTK PUnstructuredGrid file with pieces."""
+    what = f"PVTU file '{path}'"
+    root = read_xml_root(path, what, "is truncated or corrupt: it is not complete XML ({}).")
+    if root.tag != "VTKFile" or root.get("type") != "PUnstructuredGrid" or root.find("PUnstructuredGrid") is None:
+        raise ResultsError(f"{what} is not a VTK PUnstructuredGrid file (its root element is "
+                           f"<{root.tag[:40]}> of type {root.get('type')!r:.40}).")
+    return root.find("PUnstructuredGrid")
+
+
+def _declared(path: Path, el) -> tuple[np.dtype, int]:
+    """(dtype, number of components) a PDataArray of ``path`` declares."""
+    dtype = _VTK_DTYPES.get(el.get("type", ""))
+    try:
+        ncomp = int(el.get("NumberOfComponents", "1"))
+    except ValueError:
+        ncomp = 0
+    if dtype is None or ncomp < 1:
+        raise ResultsError(f"PVTU file '{path}' is corrupt: it declares the array {el.get('Name')!r:.40} with "
+                           f"type {el.get('type')!r:.20} and {el.get('NumberOfComponents')!r:.20} components.")
+    return dtype, ncomp
+
+
+def _components(a: np.ndarray) -> int:
+    return 1 if a.ndim == 1 else int(np.prod(a.shape[1:]))
+
+
+def _read_pvtu(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray], float | None]:
+    """Points, arrays and time of a ``.pvtu``: its pieces joined in their order. The arrays are
+    those its PPointData declares (as VTK's reader does); each piece must hold them with the
+    declared type and components, and pieces that carry a TimeValue must agree on it (a piece
+    left from an earlier run with another number of ranks or a dropped frame does not)."""
+    grid = _pvtu_root(path)
+    sources = [el.get("Source") for el in grid.findall("Piece")]
+    if not sources:
+        raise ResultsError(f"PVTU file '{path}' is corrupt: it lists no <Piece>.")
+    bad = next((i for i, src in enumerate(sources) if not src), None)
+    if bad is not None:
+        raise ResultsError(f"PVTU file '{path}' is corrupt: its <Piece> {bad} names no Source file.")
+    declared = {}
+    for el in grid.findall("./PPointData/PDataArray"):
+        if not el.get("Name"):
+            raise ResultsError(f"PVTU file '{path}' is corrupt: its PPointData declares an array without a Name.")
+        declared[el.get("Name")] = _declared(path, el)
+    pts_el = grid.find("./PPoints/PDataArray")
+    pts_dtype = _declared(path, pts_el)[0] if pts_el is not None else None
+
+    points, arrays, times = [], {name: [] for name in declared}, []
+    for i, src in enumerate(sources):
+        f = Path(src) if Path(src).is_absolute() else path.parent / src
+        where = f"PVTU file '{path}' piece {i} '{f}'"
+        if not f.is_file():
+            raise ResultsError(f"{where} does not exist{' (it is a directory)' if f.is_dir() else ''}.")
+        try:
+            pts, piece_arrays, t = _read_vtu(f)
+        except ResultsError as exc:
+            raise ResultsError(f"PVTU file '{path}' piece {i}: {exc}") from None
+        if pts_dtype is not None and pts.dtype != pts_dtype:
+            raise ResultsError(f"{where} disagrees with the PVTU: its points are {pts.dtype}, the PVTU "
+                               f"declares {pts_dtype}.")
+        for name, (dtype, ncomp) in declared.items():
+            a = piece_arrays.get(name)
+            if a is None:
+                raise ResultsError(f"{where} disagrees with the PVTU: it has no point array {name!r}, which the "
+                                   "PVTU declares.")
+            if _components(a) != ncomp or a.dtype != dtype:
+                raise ResultsError(f"{where} disagrees with the PVTU: its point array {name!r} is {a.dtype} with "
+                                   f"{_components(a)} components, the PVTU declares {dtype} with {ncomp}.")
+            arrays[name].append(a)
+        points.append(pts)
+        if t is not None:
+            times.append((t, i, f))
+    for t, i, f in times[1:]:
+        if t != times[0][0]:
+            raise ResultsError(f"PVTU file '{path}' joins pieces of different times: piece {times[0][1]} "
+                               f"'{times[0][2]}' has TimeValue {times[0][0]!r}, piece {i} '{f}' {t!r} (a piece "
+                               "left from an earlier run?).")
+    return (np.concatenate(points), {name: np.concatenate(a) for name, a in arrays.items()},
+            times[0][0] if times else None)
+
+
 def read_frame(path: str | os.PathLike, time: float | None = None) -> Frame:
-    """Read one ``.vtu``; ``time`` defaults to its ``TimeValue`` field (NaN if absent)."""
+    """Read one ``.vtu``, or a parallel run's ``.pvtu`` (its pieces joined in their order);
+    ``time`` defaults to the file's ``TimeValue`` field (a ``.pvtu``: its pieces'; NaN if absent)."""
     path = Path(path)
-    pts, arrays, t_file = _read_vtu(path)
+    pts, arrays, t_file = (_read_pvtu if path.suffix.lower() == ".pvtu" else _read_vtu)(path)
     if time is None:
         time = t_file if t_file is not None else float("nan")
     return Frame(float(time), pts, arrays, path)
@@ -216,7 +343,7 @@ def _pvd_of(run_dir_or_pvd: str | os.PathLike, name: str) -> Path:
 
 
 def series_index(run_dir_or_pvd: str | os.PathLike, name: str = "particles") -> list[tuple[float, Path]]:
-    """``[(time, vtu path), ...]`` of a run directory (``<dir>/<name>.pvd``) or of a ``.pvd`` file."""
+    """``[(time, vtu or pvtu path), ...]`` of a run directory (``<dir>/<name>.pvd``) or of a ``.pvd`` file."""
     return read_pvd(_pvd_of(run_dir_or_pvd, name))
 
 
