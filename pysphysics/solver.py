@@ -17,6 +17,13 @@ import numpy as np
 from .backends.cpu import CpuBackend
 from .guards import GuardFailure, dt_collapse_failure, nonfinite_failure
 
+#: Relative closeness at which the time left before a target and a step are taken as equal. After
+#: a step split in two halves the time left equals the last step, up to round-off: comparing them
+#: exactly let the last bit decide between one step and two more halves (and two runs whose steps
+#: differ in that bit, a parallel and a serial one, took different steps). A step longer than
+#: the stable one by this fraction changes nothing of the stability.
+TIME_TIE = 1e-6
+
 #: Kept for callers that catch divergence by this name; every guard raises :class:`GuardFailure`.
 SimulationDiverged = GuardFailure
 
@@ -157,8 +164,11 @@ class Simulation:
         return self.cap_dt(self.stable_dt())
 
     def cap_dt(self, dt: float) -> float:
-        """``dt`` shortened so that the step in progress does not overshoot the target time."""
-        return min(dt, self._dt_cap)
+        """``dt`` shortened so that the step in progress does not overshoot the target time; a
+        ``dt`` within :data:`TIME_TIE` of the time left takes all of it (no sliver after it)."""
+        if dt >= self._dt_cap * (1.0 - TIME_TIE):
+            return self._dt_cap
+        return dt
 
     def stable_dt(self) -> float:
         """The CFL time step of the rates just evaluated; raises GuardFailure on non-finite rates
@@ -228,7 +238,7 @@ class Simulation:
         t0 = _time.perf_counter()
         self._snapshot()
         est = self._last_dt
-        if remaining > est and remaining < 2.0 * est:
+        if remaining > est * (1.0 + TIME_TIE) and remaining < 2.0 * est:
             self._dt_cap = 0.5 * remaining
         if self.bodies is not None:
             self.bodies.begin_step(self.time)
