@@ -26,6 +26,7 @@ nav:
       - Post-processing: postprocessing.md
       - ParaView: paraview.md
       - Reliability: reliability.md
+      - Several processes and machines (MPI): parallel.md
   - Validation: validation.md
   - Performance: performance.md
   - Theory:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 
 EXIT_OK = 0
@@ -84,7 +85,12 @@ def _load(args):
 
 
 def main(argv=None) -> int:
+    from .parallel.comm import launched_rank, launched_size
+
     args = _parser().parse_args(argv)
+    if launched_size() > 1 and launched_rank() != 0:
+        # one of several MPI ranks: rank 0 speaks for them all (they meet the same errors)
+        sys.stdout = sys.stderr = open(os.devnull, "w")
     if args.command == "study":
         from .study import run_study_command
 
@@ -179,9 +185,25 @@ def _output_failure_message(e, args) -> str:
 
 
 def _run(case, args) -> int:
+    from .parallel.comm import abort, launched_size
+
+    if launched_size() <= 1:
+        return _run_on_ranks(case, args)
+    try:  # an error only this rank met stops them all, rather than leave them waiting for it
+        return _run_on_ranks(case, args)
+    except Exception:
+        import traceback
+
+        traceback.print_exc(file=sys.__stderr__)
+        abort(1)
+        raise
+
+
+def _run_on_ranks(case, args) -> int:
     from .guards import GuardFailure
     from .io.checkpoint import CheckpointError
     from .observers import Progress
+    from .parallel.comm import MpiUnavailable
     from .rundir import RunDirectoryError, run_directory
     from .runner import OutputFailure, run_case
 
@@ -206,7 +228,8 @@ def _run(case, args) -> int:
         summary = run_case(case, out=args.out, threads=args.threads, observers=observers,
                            end_time=end, restart=args.restart, overwrite=args.overwrite,
                            restart_hint=restart_command(args, run_dir), announce=announce)
-    except (RunDirectoryError, CheckpointError, ValueError) as e:  # ValueError: bad --threads
+    except (RunDirectoryError, CheckpointError, ValueError, MpiUnavailable) as e:
+        # ValueError: bad --threads, a case a parallel run refuses
         print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except GuardFailure as e:

@@ -32,27 +32,46 @@ class ParticleOutput:
     series, ``bodies.pvd`` + ``bodies/bodies_NNNNN.vtu``: the bodies' particles with ``Body`` (1, 2,
     ... in the order of ``[floating]``), ``Velocity`` and ``Pressure``."""
 
-    def __init__(self, run_dir: Path, restart_time: float | None = None, bodies=None):
+    def __init__(self, run_dir: Path, restart_time: float | None = None, bodies=None,
+                 piece: tuple[int, int] | None = None, select=None, barrier=None):
+        """``piece``: ``(rank, ranks)`` of a parallel run, each rank writing its piece of every
+        frame (a ``.pvtu`` per frame); ``select()``: the indices of the particles this rank
+        writes (its own, not the halos), None for all; ``barrier()``: waits for every rank, so
+        the PVD lists a frame only once all its pieces are on disk."""
         from .io.vtk_output import ParticleSeriesWriter
+
+        extra = {"piece": piece} if piece is not None else {}
 
         def series(name, subdir):
             if restart_time is None:
-                return ParticleSeriesWriter(run_dir, name, subdir=subdir)
+                return ParticleSeriesWriter(run_dir, name, subdir=subdir, **extra)
             return ParticleSeriesWriter.reopen(run_dir, name, restart_time=restart_time,
-                                               subdir=subdir)
+                                               subdir=subdir, **extra)
 
         self.writer = series("particles", "particles")
         self.bodies = bodies
         self.body_writer = series("bodies", "bodies") if bodies is not None else None
+        self.select = select
+        self.barrier = barrier
 
     def frame(self, sim):
         p = sim.particles
         sim.update_pressure()  # the pressure of the state written, not of the last half step
         sim.to_host()  # the arrays a device backend holds, copied back
-        self.writer.write(sim.time, p.pos.T, {
-            "Velocity": p.vel.T, "Pressure": sim.pressure, "Density": p.rho, "Mass": p.mass,
-            "Type": p.kind, "Id": p.pid,
-        })
+        arrays = {"Velocity": p.vel, "Pressure": sim.pressure, "Density": p.rho, "Mass": p.mass,
+                  "Type": p.kind, "Id": p.pid}
+        points = p.pos
+        if self.select is not None:
+            idx = self.select()
+            points = points[:, idx]
+            arrays = {k: v[..., idx] for k, v in arrays.items()}
+        if self.barrier is None:
+            self.writer.write(sim.time, points.T, {k: v.T for k, v in arrays.items()})
+        else:
+            self.writer.write(sim.time, points.T, {k: v.T for k, v in arrays.items()},
+                              index=False)
+            self.barrier()
+            self.writer.write_index()
         if self.body_writer is not None:
             from .particles import MOTION_ID
 
@@ -80,6 +99,8 @@ class RunLog:
         self.setup = setup
         self.t_start = time.perf_counter()
         self.file = LineFile(path, append=append)
+        #: the count of fluid outside the tank (a parallel run's, summed over the ranks)
+        self.outside = setup.fluid_outside_tank
 
     def write(self, text: str):
         self.file.write(text.rstrip("\n") + "\n")
@@ -95,7 +116,7 @@ class RunLog:
     def on_output(self, sim):
         wall = time.perf_counter() - self.t_start
         self.write(f"t = {sim.time:10.5f} s  step {sim.step_count:8d}  max|v| = {sim.max_speed:8.4f} "
-                   f"m/s  wall {wall:9.2f} s  fluid outside tank {self.setup.fluid_outside_tank()}")
+                   f"m/s  wall {wall:9.2f} s  fluid outside tank {self.outside()}")
 
     def on_step(self, sim, info):
         pass
@@ -108,8 +129,9 @@ class StepClock:
     """Observer: times the first step (numba compile or cache load) apart from the stepping rate
     of the steps after it."""
 
-    def __init__(self, log: RunLog | None, threads: int):
-        self.log, self.threads = log, threads
+    def __init__(self, log: RunLog | None, threads: int, count=None):
+        """``count()``: the particles of the whole run (a parallel run's rank holds a part)."""
+        self.log, self.threads, self.count = log, threads, count
         self.t0 = time.perf_counter()
         self.startup = 0.0
         self.steps0 = None
@@ -130,20 +152,40 @@ class StepClock:
         """Particle-steps per second after the first step."""
         elapsed = time.perf_counter() - self.t_run0
         steps = sim.step_count - (self.steps0 if self.steps0 is not None else sim.step_count)
-        return steps * sim.particles.n / elapsed if elapsed > 0 and steps else 0.0
+        n = self.count() if self.count is not None else sim.particles.n
+        return steps * n / elapsed if elapsed > 0 and steps else 0.0
 
 
 class Checkpointer:
     """Observer: a checkpoint every ``every`` output frames (0: only at the end); ``last_time`` is
     the simulated time of the newest checkpoint on disk (None: there is none)."""
 
-    def __init__(self, run_dir: Path, case_dict: dict, every: int, last_time: float | None = None):
+    def __init__(self, run_dir: Path, case_dict: dict, every: int, last_time: float | None = None,
+                 world=None, select=None):
+        """``world`` (:class:`pysphysics.parallel.comm.World`) and ``select()`` (the indices of
+        the rank's own particles): a parallel run, one part per rank and a manifest."""
         self.run_dir, self.case_dict, self.every, self.count = run_dir, case_dict, every, 0
         self.last_time = last_time
+        self.world, self.select = world, select
 
     def write(self, sim):
         arrays, meta = sim.checkpoint_state()
-        write_checkpoint(self.run_dir, arrays, {**meta, "case": self.case_dict})
+        meta = {**meta, "case": self.case_dict}
+        if self.world is None:
+            write_checkpoint(self.run_dir, arrays, meta)
+        else:
+            from .io.checkpoint import write_checkpoint_manifest, write_checkpoint_part
+
+            idx = self.select()
+            own = {k: v[..., idx] for k, v in arrays.items() if k != "extra_mpi_tag"}
+            n_fluid = int(np.searchsorted(idx, sim.particles.n_fluid))
+            name = write_checkpoint_part(self.run_dir, own, {**meta, "n_fluid": n_fluid},
+                                         self.world.rank, self.world.size)
+            parts = self.world.gather((name, n_fluid))
+            if self.world.root:  # every part is on disk: the manifest points at them
+                write_checkpoint_manifest(self.run_dir, {**meta, "n_fluid": sum(
+                    nf for _, nf in parts)}, [n for n, _ in parts])
+            self.world.barrier()
         self.last_time = sim.time
 
     def on_output(self, sim):
@@ -155,7 +197,7 @@ class Checkpointer:
         pass
 
 
-def gauge_recorder(setup, run_dir: Path, restart_time=None):
+def gauge_recorder(setup, run_dir: Path, restart_time=None, reducer=None):
     """The observer of the case's [gauges], or None when it names none."""
     from .io.gauges import GaugeRecorder, parse_normals, sensor_points
 
@@ -182,7 +224,8 @@ def gauge_recorder(setup, run_dir: Path, restart_time=None):
                          still_level=float(scene.water_level), restart_time=restart_time,
                          surface_walls=g.surface_walls, surface_reading=g.surface_reading,
                          sensor_faces=sensors, sensor_names=names,
-                         gravity=setup.simulation.gravity, frame=setup.tank_motion)
+                         gravity=setup.simulation.gravity, frame=setup.tank_motion,
+                         reducer=reducer)
 
 
 def body_recorder(setup, run_dir: Path, restart_time=None):
@@ -197,20 +240,29 @@ def body_recorder(setup, run_dir: Path, restart_time=None):
 
 def write_failure_files(run_dir: Path, sim, failure):
     """The last good state (before the failing step) and the offending particles, as VTU."""
-    from .io.vtk_output import write_vtu
-
     t_good, step_good, good = sim.last_good
-    write_vtu(run_dir / "failure_last_good.vtu", good["pos"].T,
-              {"Velocity": good["vel"].T, "Density": good["rho"], "Mass": good["mass"],
-               "Type": good["kind"], "Id": good["pid"]}, time=t_good)
     p = sim.particles
     bad = np.asarray(failure.offending, dtype=np.int64)
     bad = bad[bad < p.n]
-    with np.errstate(all="ignore"):
-        write_vtu(run_dir / "failure_offending.vtu", p.pos[:, bad].T,
-                  {"Velocity": p.vel[:, bad].T, "Density": p.rho[bad], "Type": p.kind[bad],
-                   "Id": p.pid[bad]}, time=sim.time)
+    offending = {"pos": p.pos[:, bad], "vel": p.vel[:, bad], "rho": p.rho[bad],
+                 "kind": p.kind[bad], "pid": p.pid[bad]}
+    write_failure_vtus(run_dir, t_good, good, sim.time, offending)
     return t_good, step_good
+
+
+def write_failure_vtus(run_dir: Path, t_good: float, good: dict, t_bad: float, offending: dict):
+    """``failure_last_good.vtu`` (the state ``good`` at ``t_good``: ``pos, vel, rho, mass, kind,
+    pid``) and ``failure_offending.vtu`` (``offending``'s ``pos, vel, rho, kind, pid`` at
+    ``t_bad``)."""
+    from .io.vtk_output import write_vtu
+
+    write_vtu(run_dir / "failure_last_good.vtu", good["pos"].T,
+              {"Velocity": good["vel"].T, "Density": good["rho"], "Mass": good["mass"],
+               "Type": good["kind"], "Id": good["pid"]}, time=t_good)
+    with np.errstate(all="ignore"):
+        write_vtu(run_dir / "failure_offending.vtu", offending["pos"].T,
+                  {"Velocity": offending["vel"].T, "Density": offending["rho"],
+                   "Type": offending["kind"], "Id": offending["pid"]}, time=t_bad)
 
 
 class Progress:

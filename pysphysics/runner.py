@@ -10,10 +10,13 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 
 from . import __version__
 from .assemble import build, describe
@@ -117,7 +120,14 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
     ``summary.json`` records the outcome in every case, when the disk lets it be written.
     """
     from .jit import set_threads
+    from .parallel.comm import world as mpi_world
 
+    world = mpi_world()  # None: a serial run (no MPI imported)
+    root = world is None or world.root
+    if world is not None:
+        from .parallel import run as parallel
+
+        threads = parallel.default_threads(world, threads)
     threads = set_threads(threads)
     end = case.case.end_time if end_time is None else end_time
     if restart is not None:
@@ -131,57 +141,87 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
     else:
         run_dir = run_directory(case, out)
         check_run_directory(run_dir, overwrite)
-    if announce is not None:
+    if announce is not None and root:
         announce()
     t_wall0 = time.perf_counter()
     setup = build(case, end_time=end)  # a refused case leaves the run directory as it was
     sim = setup.simulation
+    if world is not None:
+        parallel.check_case(setup, world)
     if restart is None:
-        prepare_run_directory(run_dir, overwrite)
+        if world is not None:
+            world.barrier()  # every rank has checked the run directory before it is replaced
+        if root:
+            prepare_run_directory(run_dir, overwrite)
     else:
         check_same_case(case.to_dict(), meta["case"], run_dir)
         try:
             sim.restore(arrays, meta)
         except ValueError as e:
             raise CheckpointError(f"the checkpoint in {run_dir} cannot continue this run: {e}") from None
+        del arrays
+    backend = None
+    if world is not None:
+        world.barrier()  # the run directory is ready
+        backend = parallel.split(sim, world)
+    n_particles = backend.global_count if backend is not None else setup.particles.n
     hint = restart_hint or f"--restart {run_dir}"
     log = None
     records = []
+    select = backend.owned if backend is not None else None
     checkpoints = Checkpointer(run_dir, case.to_dict(), case.output.checkpoint_every,
-                               last_time=sim.time if restart is not None else None)
+                               last_time=sim.time if restart is not None else None,
+                               world=world, select=select)
     clock = None
     outcome, failure, write_error = "done", None, None
     try:
         try:
-            atomic_write_text(run_dir / "case.toml", case.to_toml())
-            log = RunLog(run_dir / "run.log", setup, append=restart is not None)
+            if root:
+                atomic_write_text(run_dir / "case.toml", case.to_toml())
+            log = RunLog(run_dir / "run.log" if root else Path(os.devnull), setup,
+                         append=restart is not None)
+            if backend is not None:
+                log.outside = lambda: parallel.owned_fluid_outside(setup, backend, world)
             if restart is not None:
-                log.write(f"restart from the checkpoint at t = {sim.time:.6g} s, step {sim.step_count}")
+                log.write(f"restart from the checkpoint at t = {sim.time:.6g} s, step {sim.step_count}"
+                          + (f" (written by {meta['written_by_ranks']} ranks)"
+                             if "written_by_ranks" in meta else ""))
             else:
                 log.write(f"pysphysics {__version__} run of {case.source or '<case>'}")
             log.write(describe(setup))
+            if backend is not None:
+                log.write(parallel.describe(world, backend))
             output = ParticleOutput(run_dir, restart_time=sim.time if restart is not None else None,
-                                    bodies=setup.bodies)
+                                    bodies=setup.bodies,
+                                    piece=(world.rank, world.size) if world else None,
+                                    select=select, barrier=world.barrier if world else None)
+            if world is not None:
+                world.barrier()  # every rank has read the PVD before rank 0 rewrites it
             last = output.writer.last_time
             if last is None or last < sim.time:
                 # the initial state, t = 0; on a restart, the checkpoint's state when its frame is
                 # missing (a checkpoint written when a frame could not be)
                 output.frame(sim)
             restart_time = sim.time if restart is not None else None
-            records = [r for r in (gauge_recorder(setup, run_dir, restart_time=restart_time),
+            reducer = parallel.GaugeReducer(world, backend) if backend is not None else None
+            records = [r for r in (gauge_recorder(setup, run_dir, restart_time=restart_time,
+                                                  reducer=reducer),
                                    body_recorder(setup, run_dir, restart_time=restart_time))
                        if r is not None]
             if restart is None:
                 for r in records:
                     r.on_step(sim, None)  # the initial state, t = 0
             times = output_times(end, case.output.interval)
-            clock = StepClock(log, threads)
-            with StopRequest() as stop:
+            clock = StepClock(log, threads, count=(lambda: backend.global_count)
+                              if backend is not None else None)
+            with StopRequest() as request:
+                stop = request if world is None else parallel.stop_together(world, request)
                 sim.run(end, times, [clock, output, log, checkpoints, *records, *observers], stop=stop)
                 if stop():
                     import signal as _signal
 
-                    name = _signal.Signals(stop.signal).name
+                    signum = request.signal or _signal.SIGTERM  # another rank's request
+                    name = _signal.Signals(signum).name
                     outcome = f"interrupted by {name}"
                     failure = {"check": name, "time": sim.time, "step": sim.step_count}
                     log.write(f"stopped by {name} at t = {sim.time:.6g} s, step "
@@ -190,6 +230,10 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
                         output.frame(sim)
                 checkpoints.write(sim)
         except OSError as error:
+            if world is not None:  # the other ranks wait in a collective: stop them all
+                print(f"error: rank {world.rank} could not write {error.filename}: "
+                      f"{error.strerror or error}; stopping every rank", file=sys.stderr)
+                world.comm.Abort(5)
             write_error = error
             outcome = "failed (output)"
             failure = {"check": "output", "time": sim.time, "step": sim.step_count,
@@ -208,26 +252,43 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
             raise
     except GuardFailure as guard:
         sim.to_host()  # the failure files read the state and the last good one
+        if world is not None:
+            guard = parallel.one_failure(world, guard)
         outcome = f"failed ({guard.check})"
         failure = {"check": guard.check, "time": sim.time, "step": sim.step_count,
                    "particles": len(guard.offending)}
         try:
-            t_good, step_good = write_failure_files(run_dir, sim, guard)
+            if world is None:
+                t_good, step_good = write_failure_files(run_dir, sim, guard)
+                n_bad = len(guard.offending)
+            else:
+                t_good, step_good, n_bad = parallel.write_failure_files(world, run_dir, sim, guard)
+                failure.update(particles=n_bad, ranks=guard.ranks)
             log.try_write(f"guard failed: {guard}")
             log.try_write(f"wrote failure_last_good.vtu (t = {t_good:.6g} s, step {step_good}) "
-                          f"and failure_offending.vtu ({len(guard.offending)} particles)")
+                          f"and failure_offending.vtu ({n_bad} particles)")
         except OSError as error:
             failure["failure_files_error"] = f"{error.filename}: {error.strerror or error}"
         raise
     finally:
         sim.to_host()
         wall = time.perf_counter() - t_wall0
-        summary = RunSummary(run_dir, setup.particles.n, sim.step_count, sim.time, wall,
+        dropped = sim.guards.dropped if sim.guards else 0
+        if backend is None:
+            outside = setup.fluid_outside_tank()
+        else:
+            outside = parallel.owned_fluid_outside(setup, backend, world)
+            dropped = int(world.sum(np.array([dropped]))[0])
+            n_particles = backend.global_count
+        summary = RunSummary(run_dir, n_particles, sim.step_count, sim.time, wall,
                              clock.startup if clock else 0.0, clock.rate(sim) if clock else 0.0,
-                             setup.fluid_outside_tank(), outcome,
-                             sim.guards.dropped if sim.guards else 0, failure,
-                             checkpoints.last_time)
+                             outside, outcome, dropped, failure, checkpoints.last_time)
         timings = {k: round(v, 4) for k, v in sim.timings.items()}
+        environment = environment_info(threads)
+        if backend is not None:
+            environment["mpi_ranks"] = world.size
+            if log is not None:
+                log.try_write(parallel.exchange_report(world, backend, sim))
         if log is not None:
             log.try_write(f"timings (s): {json.dumps(timings)}")
             log.try_write(summary.text())
@@ -235,11 +296,12 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
         for r in records:
             r.close()
         try:
-            write_json(run_dir / "summary.json", {
-                **{k: (str(v) if isinstance(v, Path) else v) for k, v in summary.__dict__.items()},
-                "derived": setup.derived, "timings": timings,
-                "environment": environment_info(threads),
-            })
+            if root:
+                write_json(run_dir / "summary.json", {
+                    **{k: (str(v) if isinstance(v, Path) else v)
+                       for k, v in summary.__dict__.items()},
+                    "derived": setup.derived, "timings": timings, "environment": environment,
+                })
             summary_written = True
         except OSError:
             summary_written = False

@@ -17,13 +17,19 @@ LEVELS = {
         "post.validate_second_order", "post.validate_sloshing",
         "post.validate_sloshing_experiment", "post.validate_floating",
         "post.validate_ship_section"],
-    4: ["assemble", "plausibility", "observers", "rundir", "post"],
+    4: ["assemble", "plausibility", "observers", "rundir", "post",
+        # a run spread over MPI ranks: what the runner does differently
+        "parallel.run"],
     3: ["io"],
     2: ["boundaries", "cases"],
-    1: ["solver", "integrators", "scheme", "filters", "sps", "guards", "backends", "bodies"],
+    1: ["solver", "integrators", "scheme", "filters", "sps", "guards", "backends", "bodies",
+        # the backend over one slab: wraps a backend from outside
+        "parallel.distributed"],
     0: ["kernels", "terms", "eos", "neighbours", "reductions", "linalg",
         "interpolation", "waves", "particles", "derived", "memory", "registry", "jit",
         "__init__",
+        # the MPI world (mpi4py imported only under a launcher) and the slabs (numpy only)
+        "parallel",
         # numpy only, no pysphysics module: what ParaView's Python imports (the SPH filters)
         "post.sph_numpy",
         # numpy only: the linear 2D radiation theory of floating sections

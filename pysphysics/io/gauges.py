@@ -217,13 +217,23 @@ class BodyRecorder(PeriodicSampler):
         self.file.close()
 
 
+class _NoRecord:
+    """The record of a rank that does not write (parallel runs: rank 0 writes)."""
+
+    def write(self, text):
+        pass
+
+    def close(self):
+        pass
+
+
 class GaugeRecorder(PeriodicSampler):
     """Observer sampling surface gauges and point probes every ``interval`` seconds."""
 
     def __init__(self, run_dir: Path, *, kernel: str, h: float, dim: int, interval: float,
                  surface_points, probe_points, z_range, still_level: float, restart_time=None,
                  surface_walls: bool = True, surface_reading: str = "crossing",
-                 sensor_faces=(), sensor_names=(), gravity=None, frame=None):
+                 sensor_faces=(), sensor_names=(), gravity=None, frame=None, reducer=None):
         self.dir = Path(run_dir) / "gauges"
         self.dir.mkdir(parents=True, exist_ok=True)
         self.kernel, self.h, self.dim = kernel, h, dim
@@ -239,6 +249,10 @@ class GaugeRecorder(PeriodicSampler):
         #: a moving tank's motion (``TankMotion``): every point is fixed to the tank, given in its
         #: frame at rest, and the particles are read in that frame
         self.frame = frame
+        #: a parallel run's (:class:`pysphysics.parallel.gauges.GaugeReducer`): each rank reads
+        #: the points of its own slab (its particles and halos cover their kernel support), the
+        #: others read 0, and the sum over the ranks is written by rank 0
+        self.reducer = reducer
         self.files = []
         self._surface = self._probes = self._sensors = None
         line_axes = "xy" if dim == 3 else "x"
@@ -284,6 +298,8 @@ class GaugeRecorder(PeriodicSampler):
     def _open(self, name, header, comments, restart_time):
         if self.frame is not None:
             comments = list(comments) + [MOVING_TANK_NOTE]
+        if self.reducer is not None and not self.reducer.root:
+            return _NoRecord()
         f = open_record(self.dir / name, header, comments, restart_time)
         self.files.append(f)
         return f
@@ -309,7 +325,7 @@ class GaugeRecorder(PeriodicSampler):
         if self._surface is not None:
             lines = self.surface_points[0] if self.dim == 2 else self.surface_points
             read = interp.wire_elevation if self.wire else interp.surface_elevation
-            z = read(lines, *self.z_range)
+            z = self._reduce(read(lines, *self.z_range), self.surface_points)
             self._surface.write(t + "," + ",".join(f"{v:.7g}" for v in z) + "\n")
         if self._probes is not None or self._sensors is not None:
             sim.update_pressure()
@@ -321,8 +337,8 @@ class GaugeRecorder(PeriodicSampler):
             phi_w = wall.fluid_fraction(flat)
             ends = np.cumsum([pts.shape[1] for pts in self.sensor_points])[:-1]
             if self.frame is None:
-                p_face = interp.wall_pressure(flat, sim.pressure[:nf], p.rho[:nf], self.gravity,
-                                              wall_fraction=phi_w)
+                p_face = self._reduce(interp.wall_pressure(
+                    flat, sim.pressure[:nf], p.rho[:nf], self.gravity, wall_fraction=phi_w), flat)
                 means = [float(np.mean(part)) for part in np.split(p_face, ends)]
             else:  # g - a_w of each sensor, in the tank's axes
                 means = []
@@ -337,8 +353,17 @@ class GaugeRecorder(PeriodicSampler):
             if self.frame is not None:
                 vel = self.frame.vector_to_tank(vel, sim.time)
             fields = np.vstack([vel, sim.pressure[None, :nf]])
-            vals = np.asarray(interp.interpolate(self.probe_points, fields))  # (dim + 1, m)
+            vals = self._reduce(np.asarray(interp.interpolate(self.probe_points, fields)),
+                                self.probe_points)  # (dim + 1, m)
             self._probes.write(t + "," + ",".join(f"{v:.7g}" for v in vals.T.ravel()) + "\n")
+
+    def _reduce(self, values, points):
+        """``values`` at ``points`` (last axis: the points) as the owners of the points read
+        them (a serial run: as they are)."""
+        if self.reducer is None:
+            return values
+        values = np.where(self.reducer.owns(points), values, 0.0)
+        return self.reducer.sum(values)
 
     def _walls_near(self, wall, volume, points, horizontal=False):
         """(positions, volumes) of the wall particles (``wall`` (dim, nb), ``volume`` (nb,))

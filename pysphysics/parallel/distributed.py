@@ -1,0 +1,404 @@
+"""The step loop on one slab of the domain: a backend that wraps the backend of the step loop
+(the CPU's, or any other) from outside, so that the terms, the scheme and the integrators do not
+know that their particles are a piece of the whole.
+
+Each rank holds the particles of its slab (:mod:`.decomposition`), the **owned** ones, and after
+them copies of its neighbours' particles within ``halo_width`` of the cuts, the **halos**. The
+halos sit in the fluid and wall blocks like any other particle, so the cell list and the pair
+loop see them as neighbours; they are told apart by the particle extra ``mpi_tag`` (the cell sort
+permutes it with them): ``-(1 + slot)`` for a halo (its slot in the list received from the left
+neighbour, then the right one), and for an owned particle its slots in the lists sent to the left
+(bits 0-30, plus one) and right (bits 31-61, plus one) neighbours, 0 when it is sent nowhere.
+
+What the wrapper adds to each operation of a step:
+
+- ``sort``: the halos are dropped; the slabs are re-cut when the particles per rank are out of
+  balance; particles outside their rank's slab **migrate** with their whole state (ids, extras:
+  the integrators' and motions' state); the halos are sent afresh (their whole state); then the
+  inner backend sorts by cell. Every step, since particles move.
+- ``apply_walls``, ``update_pressure``, ``filter_density``: before them the halos' positions,
+  velocities and densities are **refreshed** from their owners (when anything has changed them
+  since: an integrator update, the damping zone, the wall pass, the filter), one non-blocking
+  exchange with each neighbour. Every pass reading neighbours then sees the owners' state: the
+  mDBC wall densities the owners computed, the predicted half-step state, the filtered density.
+- ``pair_rates``: the halos' rates (incomplete neighbourhoods near the slab's outer edge) are set
+  to zero after the loop, so the time step's maxima are those of owned particles (a halo's
+  velocity and sound speed are its owner's); the integrators move halos with zero rates, and the
+  next exchange replaces them.
+- ``step_maxima``: maxima and the non-finite count reduced over the ranks: every rank takes the
+  same step.
+- ``classify``: the guards count owned particles only, summed over the ranks; when a guard fails
+  on one rank, every rank raises it (``GuardFailure`` with no offending particle of its own),
+  so all stop at the same step, and the runner prints one message.
+
+The halo is one kernel support wide (two with the SPS stress, whose per-particle pass the pair
+loop reads from neighbours), plus a skin for the motion within a step: each pass that reads a
+neighbour reads it at distance < support, and refreshed halos carry the owners' values, so the
+owned particles' rates are those of a serial run, up to the order of the sums.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..backends import Backend, IntegrationKernels
+from ..guards import EXIT_DIVERGED, EXIT_PARTICLES_LOST, GuardFailure
+from .decomposition import REBALANCE_IMBALANCE, Slabs, histogram, imbalance
+
+TAG = "mpi_tag"
+_SLOT_BITS = 31
+_SLOT_MASK = (1 << _SLOT_BITS) - 1
+#: halo skin, in kernel supports: particles move less than 0.05 support in a step at any CFL
+#: number the solver accepts, so a halo chosen at the sort still covers the support at the
+#: step's second rate evaluation
+HALO_SKIN = 0.1
+
+
+class DecompositionError(ValueError):
+    """The run cannot be split this way (more ranks than slabs of one halo width)."""
+
+
+def _check_widths(slabs: Slabs, halo_width: float) -> None:
+    widths = slabs.widths()
+    if widths.size > 2 and widths[1:-1].min() < halo_width:
+        raise DecompositionError(
+            f"{slabs.ranks} ranks cut the domain into slabs as narrow as {widths[1:-1].min():.4g} m "
+            f"along {'xyz'[slabs.axis]}, less than the halo width {halo_width:.4g} m (the kernel's "
+            f"reach): use fewer ranks, or a finer resolution")
+
+
+def _state(p) -> dict:
+    return {k: v for k, v in p.state_arrays().items() if k != "extra_" + TAG}
+
+
+def _take(arrays: dict, idx) -> dict:
+    return {k: np.ascontiguousarray(a[..., idx]) for k, a in arrays.items()}
+
+
+def _assemble(p, parts) -> None:
+    """Set the particle arrays of ``p`` to the fluid of every part, then the walls of every part
+    (``parts``: ``(arrays, n_fluid)`` in order)."""
+    keys = parts[0][0].keys()
+    out = {}
+    for k in keys:
+        blocks = [a[k][..., :nf] for a, nf in parts] + [a[k][..., nf:] for a, nf in parts]
+        out[k] = np.ascontiguousarray(np.concatenate(blocks, axis=-1))
+    p.pos, p.vel, p.rho, p.mass = out["pos"], out["vel"], out["rho"], out["mass"]
+    p.kind, p.pid = out["kind"], out["pid"]
+    p.n_fluid = int(sum(nf for _, nf in parts))
+    # the same dict, refilled: an integrator may hold it across a sort (the leapfrog does)
+    p.extras.clear()
+    p.extras.update({k[len("extra_"):]: v for k, v in out.items() if k.startswith("extra_")})
+
+
+class DistributedBackend(Backend):
+    """A backend over one slab (module docstring); ``inner`` does the work on the particles."""
+
+    name = "mpi"
+
+    def __init__(self, inner, world, slabs: Slabs, halo_width: float):
+        self.inner, self.world, self.slabs = inner, world, slabs
+        self.halo_width = float(halo_width)
+        self._stale = True
+        self._send = (np.zeros(0, np.int64), np.zeros(0, np.int64))  # to the left, right
+        self._halo = (np.zeros(0, np.int64), np.zeros(0, np.int64))  # from the left, right
+        self._halo_all = np.zeros(0, np.int64)
+        self._owned = np.zeros(0, np.int64)
+        #: the whole run's particles (owned, summed over the ranks)
+        self.global_count = 0
+        #: counters for the log and the benchmark: particles migrated from this rank, re-cuts,
+        #: halo particles held now, and seconds spent exchanging (migration + halos, refreshes)
+        self.stats = {"migrated": 0, "recuts": 0, "halo": 0, "exchange_s": 0.0,
+                      "refresh_s": 0.0, "refreshes": 0}
+        inner_kernels = inner.integrate
+        self._integrate = IntegrationKernels(*(self._marking(f) for f in inner_kernels))
+
+    def __repr__(self) -> str:
+        return f"DistributedBackend({self.inner!r}, rank {self.world.rank} of {self.world.size})"
+
+    def _marking(self, kernel):
+        def update(*args):
+            kernel(*args)
+            self._stale = True
+        update.__doc__ = kernel.__doc__
+        return update
+
+    @property
+    def integrate(self) -> IntegrationKernels:
+        return self._integrate
+
+    # --- the particles this rank owns -------------------------------------------------------------
+    def owned(self) -> np.ndarray:
+        """Indices of the owned particles (fluid first), in the present order."""
+        return self._owned
+
+    def owned_fluid_count(self, sim) -> int:
+        return int(np.searchsorted(self._owned, sim.particles.n_fluid))
+
+    # --- where the state lives ------------------------------------------------------------------
+    def to_device(self, sim) -> None:
+        self.inner.to_device(sim)
+
+    def to_host(self, sim) -> None:
+        self.inner.to_host(sim)
+
+    def copy(self, dst, src) -> None:
+        self.inner.copy(dst, src)
+
+    def snapshot(self, sim) -> None:
+        self.inner.snapshot(sim)
+
+    # --- the sort: migration and halos ------------------------------------------------------------
+    def sort(self, sim, boundary: bool) -> None:
+        t0 = time.perf_counter()
+        self.inner.to_host(sim)
+        self._redistribute(sim)
+        sim._allocate()
+        sim.integrator.resize(sim.particles)
+        self.inner.to_device(sim)
+        self.stats["exchange_s"] += time.perf_counter() - t0
+        self.inner.sort(sim, boundary=True)  # the particle count changed: both blocks
+        self._index(sim.particles)
+        self._stale = False
+
+    def _redistribute(self, sim) -> None:
+        p, world, rank = sim.particles, self.world, self.world.rank
+        if TAG in p.extras:  # drop the halos
+            keep = np.flatnonzero(p.extras[TAG] >= 0)
+            nf = int(np.searchsorted(keep, p.n_fluid))
+            _assemble(p, [(_take(_state(p), keep), nf)])
+        counts = np.array(world.allgather((p.n_fluid, p.n)))
+        self.global_count = int(counts[:, 1].sum())
+        axis = self.slabs.axis
+        if imbalance(counts[:, 0]) > REBALANCE_IMBALANCE:
+            hist = world.sum(histogram(p.pos[axis, :p.n_fluid], self.slabs.lower,
+                                       self.slabs.upper))
+            slabs = Slabs.balanced(hist, axis, self.slabs.lower, self.slabs.upper, world.size)
+            try:
+                _check_widths(slabs, self.halo_width)
+                self.slabs = slabs
+                self.stats["recuts"] += 1
+            except DecompositionError:
+                pass  # keep the cuts: balanced ones would be narrower than the halo
+        # migration: every particle to the rank of its slab, with its whole state
+        dest = self.slabs.owner(p.pos[axis])
+        leaving = dest != rank
+        if world.sum(np.array([np.count_nonzero(leaving)]))[0]:
+            state = _state(p)
+            packs = []
+            for r in range(world.size):
+                idx = np.flatnonzero(dest == r) if r != rank else np.zeros(0, np.int64)
+                packs.append((_take(state, idx), int(np.searchsorted(idx, p.n_fluid)))
+                             if idx.size else None)
+            received = [x for x in world.alltoall(packs) if x is not None]
+            stay = np.flatnonzero(~leaving)
+            self.stats["migrated"] += int(np.count_nonzero(leaving))
+            _assemble(p, [(_take(state, stay), int(np.searchsorted(stay, p.n_fluid)))]
+                      + received)
+        # halos: the whole state of the particles within the halo width of each cut
+        lo, hi = self.slabs.bounds(rank)
+        x = p.pos[axis]
+        w = self.halo_width
+        send_left = np.flatnonzero(x < lo + w) if rank > 0 else np.zeros(0, np.int64)
+        send_right = (np.flatnonzero(x >= hi - w) if rank < world.size - 1
+                      else np.zeros(0, np.int64))
+        state = _state(p)
+        nf = p.n_fluid
+
+        def pack(idx):
+            return _take(state, idx), int(np.searchsorted(idx, nf))
+
+        comm = world.comm
+        from_left = from_right = None
+        if rank % 2 == 0:  # pairwise, even ranks first: no cycle of blocking sends
+            if rank < world.size - 1:
+                from_right = comm.sendrecv(pack(send_right), dest=rank + 1, source=rank + 1)
+            if rank > 0:
+                from_left = comm.sendrecv(pack(send_left), dest=rank - 1, source=rank - 1)
+        else:
+            from_left = comm.sendrecv(pack(send_left), dest=rank - 1, source=rank - 1)
+            if rank < world.size - 1:
+                from_right = comm.sendrecv(pack(send_right), dest=rank + 1, source=rank + 1)
+        tag = np.zeros(p.n, dtype=np.int64)
+        tag[send_left] += np.arange(1, send_left.size + 1, dtype=np.int64)
+        tag[send_right] += np.arange(1, send_right.size + 1, dtype=np.int64) << _SLOT_BITS
+        state["extra_" + TAG] = tag
+        parts = [(state, nf)]
+        n_left = 0
+        for received in (from_left, from_right):
+            if received is None:
+                continue
+            arrays, nfr = received
+            count = arrays["rho"].size
+            first = 0 if received is from_left else n_left
+            arrays["extra_" + TAG] = -(1 + first + np.arange(count, dtype=np.int64))
+            if received is from_left:
+                n_left = count
+            parts.append((arrays, nfr))
+        self._n_left = n_left
+        _assemble(p, parts)
+
+    def _index(self, p) -> None:
+        """The send and halo index lists, from the tags as the cell sort left them."""
+        tag = p.extras[TAG]
+        halo = np.flatnonzero(tag < 0)
+        slot = -tag[halo] - 1
+        left = slot < self._n_left
+        from_left = np.empty(np.count_nonzero(left), np.int64)
+        from_left[slot[left]] = halo[left]
+        from_right = np.empty(halo.size - from_left.size, np.int64)
+        from_right[slot[~left] - self._n_left] = halo[~left]
+        owned = np.flatnonzero(tag >= 0)
+        sends = []
+        for shift in (0, _SLOT_BITS):
+            s = (tag[owned] >> shift) & _SLOT_MASK
+            sel = s > 0
+            idx = np.empty(np.count_nonzero(sel), np.int64)
+            idx[s[sel] - 1] = owned[sel]
+            sends.append(idx)
+        self._send = tuple(sends)
+        self._halo = (from_left, from_right)
+        self._halo_all = halo
+        self._owned = owned
+        self._halo_fluid = halo[halo < p.n_fluid]
+        self.stats["halo"] = int(halo.size)
+
+    # --- the halo refresh -------------------------------------------------------------------------
+    def refresh(self, sim) -> None:
+        """Copy the owners' positions, velocities and densities into the halos (collective)."""
+        t0 = time.perf_counter()
+        self.inner.to_host(sim)
+        p, world = sim.particles, self.world
+        MPI, comm, rank = world.MPI, world.comm, world.rank
+        requests, inbox = [], []
+        for side, neighbour in ((0, rank - 1), (1, rank + 1)):
+            if not 0 <= neighbour < world.size:
+                continue
+            send = self._send[side]
+            out = np.ascontiguousarray(np.vstack([p.pos[:, send], p.vel[:, send], p.rho[None, send]]))
+            into = np.empty((out.shape[0], self._halo[side].size))
+            requests.append(comm.Irecv(into, source=neighbour, tag=7))
+            requests.append(comm.Isend(out, dest=neighbour, tag=7))
+            inbox.append((side, into, out))
+        MPI.Request.Waitall(requests)
+        dim = p.dim
+        for side, into, _ in inbox:
+            idx = self._halo[side]
+            p.pos[:, idx] = into[:dim]
+            p.vel[:, idx] = into[dim:2 * dim]
+            p.rho[idx] = into[2 * dim]
+        self.inner.to_device(sim)
+        self._stale = False
+        self.stats["refresh_s"] += time.perf_counter() - t0
+        self.stats["refreshes"] += 1
+
+    def _fresh(self, sim) -> None:
+        if self._stale:
+            self.refresh(sim)
+
+    # --- the operations of a step -----------------------------------------------------------------
+    def apply_walls(self, sim) -> None:
+        self._fresh(sim)
+        self.inner.apply_walls(sim)
+        self._stale = True  # the walls' densities: the halo walls take their owners'
+
+    def update_pressure(self, sim) -> None:
+        self._fresh(sim)
+        self.inner.update_pressure(sim)
+
+    def pair_rates(self, sim) -> None:
+        self._fresh(sim)
+        self.inner.pair_rates(sim)
+        self.inner.to_host(sim)
+        halo = self._halo_all
+        sim.drho[halo] = 0.0
+        sim.visc_max[halo] = 0.0
+        sim.acc[:, self._halo_fluid] = 0.0
+        self.inner.to_device(sim)
+
+    def step_maxima(self, sim) -> tuple:
+        amax, vmax, cmax, mu, nonfinite = self.inner.step_maxima(sim)
+        m = self.world.max([amax, vmax, cmax, mu, float(nonfinite)])
+        return float(m[0]), float(m[1]), float(m[2]), float(m[3]), int(m[4])
+
+    def apply_motions(self, sim, t: float) -> None:
+        self.inner.apply_motions(sim, t)  # every rank places its own (and halo) walls alike
+
+    def apply_damping(self, sim, dt: float) -> None:
+        self.inner.apply_damping(sim, dt)
+        self._stale = True
+
+    def filter_density(self, sim, step: int) -> bool:
+        scheme = sim.scheme
+        if scheme.density_filter == "none" or step % scheme.filter_every:
+            return False
+        self._fresh(sim)
+        ran = self.inner.filter_density(sim, step)
+        self._stale = True
+        return ran
+
+    def classify(self, sim, guards) -> tuple:
+        self.inner.classify(sim, guards)
+        self.inner.to_host(sim)
+        flags = guards._flags
+        flags[self._halo_fluid] = 0
+        nf = sim.particles.n_fluid
+        local = np.bincount(flags[:nf], minlength=4)[1:4].astype(np.int64)
+        total = self.world.sum(local)
+        n_rho, n_out, n_pen = (int(v) for v in total)
+        l_rho, l_out, l_pen = (int(v) for v in local)
+        where = f"at t = {sim.time:.6g} s, step {sim.step_count}"
+        if n_rho:
+            if not l_rho:
+                raise GuardFailure("density", f"density left its band in {n_rho} fluid "
+                                   f"particle(s) on other ranks {where}.", EXIT_DIVERGED)
+            return l_rho, 0, 0
+        if (n_out or n_pen) and guards.on_escape == "drop":
+            # every rank drops its own (maybe none): the drop re-sorts, which is collective
+            return 0, max(l_out, 1), l_pen
+        if n_out:
+            if not l_out:
+                raise GuardFailure("escaped", f"{n_out} fluid particle(s) left the computational "
+                                   f"domain on other ranks {where}.", EXIT_PARTICLES_LOST)
+            return 0, l_out, 0
+        if n_pen:
+            if not l_pen:
+                raise GuardFailure("penetrated", f"{n_pen} fluid particle(s) crossed a wall on "
+                                   f"other ranks {where}.", EXIT_PARTICLES_LOST)
+            return 0, 0, l_pen
+        return 0, 0, 0
+
+
+def halo_width(sim) -> float:
+    """The kernel's reach, twice with the SPS stress pass, plus the skin (module docstring)."""
+    from ..kernels import support_radius
+
+    scheme = sim.scheme
+    support = support_radius(scheme.kernel) * scheme.h
+    passes = 2 if scheme.viscosity == "laminar_sps" else 1
+    return support * (passes + HALO_SKIN)
+
+
+def distribute(sim, world, lower, upper) -> DistributedBackend:
+    """Keep this rank's slab of the particles of ``sim`` (every rank built or restored the whole
+    set alike) and put the step loop on it: its backend wrapped in a :class:`DistributedBackend`,
+    the halos exchanged, the cell list sorted, the pressure evaluated."""
+    from .decomposition import cut_axis
+
+    p = sim.particles
+    axis = cut_axis(lower, upper)
+    lo, hi = float(lower[axis]), float(upper[axis])
+    slabs = Slabs.balanced(histogram(p.pos[axis, :p.n_fluid], lo, hi), axis, lo, hi, world.size)
+    width = halo_width(sim)
+    _check_widths(slabs, width)
+    sim.to_host()
+    mine = np.flatnonzero(slabs.owner(p.pos[axis]) == world.rank)
+    p.extras.pop(TAG, None)
+    _assemble(p, [(_take(_state(p), mine), int(np.searchsorted(mine, p.n_fluid)))])
+    backend = DistributedBackend(sim.backend, world, slabs, width)
+    sim.backend = backend
+    backend.sort(sim, boundary=True)
+    sim.update_pressure()
+    return backend
