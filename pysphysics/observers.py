@@ -177,7 +177,7 @@ class Checkpointer:
             from .io.checkpoint import write_checkpoint_manifest, write_checkpoint_part
 
             idx = self.select()
-            own = {k: v[..., idx] for k, v in arrays.items() if k != "extra_mpi_tag"}
+            own = {k: v[..., idx] for k, v in arrays.items() if not k.startswith("extra_mpi_")}
             n_fluid = int(np.searchsorted(idx, sim.particles.n_fluid))
             name = write_checkpoint_part(self.run_dir, own, {**meta, "n_fluid": n_fluid},
                                          self.world.rank, self.world.size)

@@ -23,7 +23,13 @@ import numpy as np
 import pytest
 
 from pysphysics.io.checkpoint import read_checkpoint
-from pysphysics.parallel.decomposition import Slabs, balanced_cuts, cut_axis, histogram, imbalance
+from pysphysics.parallel.decomposition import (
+    Slabs,
+    balanced_cuts,
+    cut_axis,
+    histogram,
+    imbalance,
+)
 from pysphysics.parallel.distributed import DecompositionError, _check_widths
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -138,6 +144,8 @@ def test_2d_dam_break_on_two_ranks_matches_the_serial_run(runs):
     assert "MPI: 2 ranks, slabs along x" in log
     migrations = int(log.split("MPI: ")[-1].split(" migrations")[0])
     assert migrations > 50  # the surge carried particles across the cut, with their state
+    recuts = int(re.search(r"(\d+) re-cuts", log).group(1))
+    assert recuts >= 1  # and the slabs followed it
     summary = json.loads((runs["ranks2"] / "summary.json").read_text())
     serial = json.loads((runs["serial"] / "summary.json").read_text())
     assert summary["particles"] == serial["particles"] and summary["steps"] == serial["steps"]
@@ -177,8 +185,8 @@ def test_3d_dam_break_on_two_ranks_matches_the_serial_run(runs):
 def test_wall_passes_filter_and_sps_on_two_ranks_match_the_serial_run(runs):
     assert_same_state(runs["serial_passes"], runs["ranks2_passes"],
                       _initial_positions(CASE_2D, 0.05))
-    # two supports (2h = 0.17 m) and the skin: the SPS pass
-    assert "halo 0.357 m wide" in _log(runs["ranks2_passes"])
+    # two supports (2h = 0.17 m) and the skin (0.3 supports): the SPS pass
+    assert "halo 0.391 m wide" in _log(runs["ranks2_passes"])
 
 
 def test_wave_tank_on_two_ranks_matches_the_serial_run(runs):
@@ -246,6 +254,11 @@ def test_balanced_cuts_split_the_particles_evenly():
         assert counts.size == ranks and imbalance(counts) < 0.01
         assert np.all(np.diff(slabs.cuts) > 0)
     assert balanced_cuts(np.zeros(8), 0.0, 1.0, 4) == pytest.approx([0.25, 0.5, 0.75])
+    # by cost: rank A's 100 particles in [0, 1) cost 3 times rank B's 100 in [1, 2)
+    a, b = np.linspace(0.0, 1.0, 100, endpoint=False), np.linspace(1.0, 2.0, 100, endpoint=False)
+    hist = histogram(a, 0.0, 2.0, weights=3.0) + histogram(b, 0.0, 2.0, weights=1.0)
+    (cut,) = balanced_cuts(hist, 0.0, 2.0, 2)
+    assert cut == pytest.approx(2.0 / 3.0, abs=0.01)  # 3 (2/3) = 3 (1/3) + 1, to a spacing
     assert imbalance([10, 10]) == 0.0 and imbalance([15, 5]) == pytest.approx(0.5)
 
 

@@ -6,12 +6,14 @@ or a point: cutting only horizontally keeps each line on one rank, and a tank, a
 harbour is long, not tall. The cost of slabs is a halo that does not shrink with the number of
 ranks (the cut's cross-section); docs/performance.md models it against bisection.
 
-Balance: the cuts are the quantiles of the fluid particles' coordinate along the axis, found from
-a histogram summed over the ranks (no particle is gathered). Fluid, because the pair loop's work
-is the fluid's: a wall particle's row only gathers its fluid neighbours, and the walls of an
-empty part of the tank have none. The decomposition is re-cut when the largest rank holds more
-than ``1 + REBALANCE_IMBALANCE`` times the mean fluid (a dam break carries most of the water
-downstream in its first second).
+Balance: the cuts are the quantiles of a histogram of the particles along the axis, summed over
+the ranks (no particle is gathered). The first cut counts the fluid particles (the pair loop's
+work is mostly the fluid's: a wall particle's row only gathers its fluid neighbours). After that
+the ranks time their passes over the particles: when, over at least ``BALANCE_STEPS`` steps, the
+slowest rank spent more than ``1 + REBALANCE_IMBALANCE`` times the mean, the slabs are cut again,
+each particle weighted by its rank's time per particle. That follows the water (a dam break
+carries most of it downstream in its first second) and what a particle costs where it is (walls
+with or without fluid beside them, a splash's sparse neighbourhoods), as measured, not modelled.
 """
 
 from __future__ import annotations
@@ -20,10 +22,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: re-cut when max(particles per rank) / mean exceeds 1 + this: at 10 % the slowest rank costs
-#: the run at most 10 % of its time, and a re-cut (one histogram, one migration) is cheaper than
-#: a hundred steps of that loss
+#: re-cut when the slowest rank's compute time (at first: fluid particles) over the mean exceeds
+#: 1 + this: at 10 % the slowest rank costs the run at most 10 % of its time, and a re-cut (one
+#: histogram, one migration) is cheaper than a hundred steps of that loss
 REBALANCE_IMBALANCE = 0.10
+#: steps of timing before the balance is judged by time (fewer: too noisy a clock)
+BALANCE_STEPS = 20
 #: bins of the balancing histogram over the axis: the cut lands within (length / bins) of the
 #: exact quantile, a fraction of a particle spacing at any resolution a run would be split at
 HISTOGRAM_BINS = 16384
@@ -36,11 +40,14 @@ def cut_axis(lower, upper) -> int:
     return int(np.argmax(horizontal))
 
 
-def histogram(coordinate, lo: float, hi: float, bins: int = HISTOGRAM_BINS) -> np.ndarray:
-    """Counts of ``coordinate`` in ``bins`` equal bins over [lo, hi] (outside: the end bins)."""
+def histogram(coordinate, lo: float, hi: float, bins: int = HISTOGRAM_BINS,
+              weights: float | None = None) -> np.ndarray:
+    """Counts of ``coordinate`` in ``bins`` equal bins over [lo, hi] (outside: the end bins),
+    each counted ``weights`` times when given (a cost per particle: float counts)."""
     idx = ((np.asarray(coordinate, dtype=float) - lo) * (bins / (hi - lo))).astype(np.int64)
     np.clip(idx, 0, bins - 1, out=idx)
-    return np.bincount(idx, minlength=bins).astype(np.int64)
+    counts = np.bincount(idx, minlength=bins)
+    return counts.astype(np.int64) if weights is None else counts * float(weights)
 
 
 def balanced_cuts(counts, lo: float, hi: float, ranks: int) -> np.ndarray:

@@ -12,10 +12,13 @@ neighbour, then the right one), and for an owned particle its slots in the lists
 
 What the wrapper adds to each operation of a step:
 
-- ``sort``: the halos are dropped; the slabs are re-cut when the particles per rank are out of
-  balance; particles outside their rank's slab **migrate** with their whole state (ids, extras:
-  the integrators' and motions' state); the halos are sent afresh (their whole state); then the
-  inner backend sorts by cell. Every step, since particles move.
+- ``sort``: when a particle may have moved more than half the halo's skin since the last
+  **rebuild** (``REF`` holds where each was then), a rebuild: the halos are dropped; the slabs
+  are re-cut when the fluid per rank is out of balance; particles outside their rank's slab
+  **migrate** with their whole state (ids, extras: the integrators' and motions' state); the halos
+  are sent afresh (their whole state). Otherwise the halos are only refreshed. Then the inner
+  backend sorts by cell. Between rebuilds a particle may stray up to half the skin past its
+  slab: its owner keeps it, and the skin keeps it within its neighbours' halos.
 - ``apply_walls``, ``update_pressure``, ``filter_density``: before them the halos' positions,
   velocities and densities are **refreshed** from their owners (when anything has changed them
   since: an integrator update, the damping zone, the wall pass, the filter), one non-blocking
@@ -32,9 +35,11 @@ What the wrapper adds to each operation of a step:
   so all stop at the same step, and the runner prints one message.
 
 The halo is one kernel support wide (two with the SPS stress, whose per-particle pass the pair
-loop reads from neighbours), plus a skin for the motion within a step: each pass that reads a
-neighbour reads it at distance < support, and refreshed halos carry the owners' values, so the
-owned particles' rates are those of a serial run, up to the order of the sums.
+loop reads from neighbours), plus the skin: an owned particle and a neighbour of it each moved
+less than half the skin since the rebuild, so the neighbour was within the halo's width of the
+cut then, and is a halo now. Each pass that reads a neighbour reads it at distance < support,
+and refreshed halos carry the owners' values, so the owned particles' rates are those of a
+serial run, up to the order of the sums.
 """
 
 from __future__ import annotations
@@ -45,15 +50,26 @@ import numpy as np
 
 from ..backends import Backend, IntegrationKernels
 from ..guards import EXIT_DIVERGED, EXIT_PARTICLES_LOST, GuardFailure
-from .decomposition import REBALANCE_IMBALANCE, Slabs, histogram, imbalance
+from .decomposition import (
+    BALANCE_STEPS,
+    REBALANCE_IMBALANCE,
+    Slabs,
+    histogram,
+    imbalance,
+)
 
 TAG = "mpi_tag"
+#: every particle's position at the last halo rebuild (the displacement since decides the next)
+REF = "mpi_ref"
+#: the particle extras of the wrapper's own, neither sent, checkpointed nor written
+OWN_EXTRAS = ("extra_" + TAG, "extra_" + REF)
 _SLOT_BITS = 31
 _SLOT_MASK = (1 << _SLOT_BITS) - 1
-#: halo skin, in kernel supports: particles move less than 0.05 support in a step at any CFL
-#: number the solver accepts, so a halo chosen at the sort still covers the support at the
-#: step's second rate evaluation
-HALO_SKIN = 0.1
+#: halo skin, in kernel supports: the halo is rebuilt (and particles migrate) only once some
+#: particle may have moved half of it since the last rebuild, counting the step to come; the
+#: sorts between rebuilds only refresh the halos. 0.3 supports: a rebuild every ~10 steps of a
+#: dam break's surge for 20 % more halo than the kernel needs (at 0.1, every step)
+HALO_SKIN = 0.3
 
 
 class DecompositionError(ValueError):
@@ -70,7 +86,7 @@ def _check_widths(slabs: Slabs, halo_width: float) -> None:
 
 
 def _state(p) -> dict:
-    return {k: v for k, v in p.state_arrays().items() if k != "extra_" + TAG}
+    return {k: v for k, v in p.state_arrays().items() if k not in OWN_EXTRAS}
 
 
 def _take(arrays: dict, idx) -> dict:
@@ -98,9 +114,14 @@ class DistributedBackend(Backend):
 
     name = "mpi"
 
-    def __init__(self, inner, world, slabs: Slabs, halo_width: float):
+    def __init__(self, inner, world, slabs: Slabs, halo_width: float, skin: float):
         self.inner, self.world, self.slabs = inner, world, slabs
-        self.halo_width = float(halo_width)
+        self.halo_width, self.skin = float(halo_width), float(skin)
+        self._need_rebuild = True
+        self.first_step = 0  # the step count when the run was split (the log's count)
+        #: compute seconds (the inner backend's passes over the particles) and sorts since the
+        #: slabs were last cut or balance last checked: what the re-cut balances
+        self._work_s, self._work_steps = 0.0, 0
         self._stale = True
         self._send = (np.zeros(0, np.int64), np.zeros(0, np.int64))  # to the left, right
         self._halo = (np.zeros(0, np.int64), np.zeros(0, np.int64))  # from the left, right
@@ -111,7 +132,7 @@ class DistributedBackend(Backend):
         #: counters for the log and the benchmark: particles migrated from this rank, re-cuts,
         #: halo particles held now, and seconds spent exchanging (migration + halos, refreshes)
         self.stats = {"migrated": 0, "recuts": 0, "halo": 0, "exchange_s": 0.0,
-                      "refresh_s": 0.0, "refreshes": 0}
+                      "refresh_s": 0.0, "refreshes": 0, "rebuilds": 0}
         inner_kernels = inner.integrate
         self._integrate = IntegrationKernels(*(self._marking(f) for f in inner_kernels))
 
@@ -140,6 +161,7 @@ class DistributedBackend(Backend):
     # --- where the state lives ------------------------------------------------------------------
     def to_device(self, sim) -> None:
         self.inner.to_device(sim)
+        self._need_rebuild = True  # a new host state (restore, dropped particles): new halos
 
     def to_host(self, sim) -> None:
         self.inner.to_host(sim)
@@ -153,15 +175,35 @@ class DistributedBackend(Backend):
     # --- the sort: migration and halos ------------------------------------------------------------
     def sort(self, sim, boundary: bool) -> None:
         t0 = time.perf_counter()
-        self.inner.to_host(sim)
-        self._redistribute(sim)
-        sim._allocate()
-        sim.integrator.resize(sim.particles)
-        self.inner.to_device(sim)
-        self.stats["exchange_s"] += time.perf_counter() - t0
-        self.inner.sort(sim, boundary=True)  # the particle count changed: both blocks
+        if self._rebuild_due(sim):
+            self.inner.to_host(sim)
+            self._redistribute(sim)
+            sim.particles.extras[REF] = sim.particles.pos.copy()
+            sim._allocate()
+            sim.integrator.resize(sim.particles)
+            self.inner.to_device(sim)
+            self._need_rebuild = False
+            self.stats["rebuilds"] += 1
+            boundary = True  # the particle count changed: both blocks
+            self.stats["exchange_s"] += time.perf_counter() - t0
+        else:
+            self._fresh(sim)  # the halos where their owners have them, then into their cells
+        self.inner.sort(sim, boundary=boundary)
         self._index(sim.particles)
         self._stale = False
+        self._work_steps += 1
+
+    def _rebuild_due(self, sim) -> bool:
+        """Whether some particle may have moved more than half the skin since the last rebuild
+        by the end of the step to come (its displacement so far, plus twice the last step's
+        fastest fluid particle's, for the acceleration in the step); collective."""
+        if self._need_rebuild or REF not in sim.particles.extras:
+            return True
+        p = sim.particles
+        moved = np.sum((p.pos - p.extras[REF]) ** 2, axis=0).max(initial=0.0)
+        ahead = 2.0 * sim.max_speed * min(sim._last_dt, 1e30)
+        far = (np.sqrt(self.world.max([moved])[0]) + ahead) > 0.5 * self.skin
+        return bool(far)
 
     def _redistribute(self, sim) -> None:
         p, world, rank = sim.particles, self.world, self.world.rank
@@ -169,19 +211,30 @@ class DistributedBackend(Backend):
             keep = np.flatnonzero(p.extras[TAG] >= 0)
             nf = int(np.searchsorted(keep, p.n_fluid))
             _assemble(p, [(_take(_state(p), keep), nf)])
-        counts = np.array(world.allgather((p.n_fluid, p.n)))
-        self.global_count = int(counts[:, 1].sum())
+        work = np.array(world.allgather((p.n_fluid, p.n, self._work_s)))
+        self.global_count = int(work[:, 1].sum())
         axis = self.slabs.axis
-        if imbalance(counts[:, 0]) > REBALANCE_IMBALANCE:
-            hist = world.sum(histogram(p.pos[axis, :p.n_fluid], self.slabs.lower,
-                                       self.slabs.upper))
-            slabs = Slabs.balanced(hist, axis, self.slabs.lower, self.slabs.upper, world.size)
+        lo, hi = self.slabs.lower, self.slabs.upper
+        measured = self._work_steps >= BALANCE_STEPS and np.all(work[:, 2] > 0)
+        if measured:  # by the compute time each rank spent since the last cut
+            uneven = imbalance(work[:, 2]) > REBALANCE_IMBALANCE
+        else:  # by the fluid, the first time
+            uneven = imbalance(work[:, 0]) > REBALANCE_IMBALANCE
+        if uneven:
+            if measured:  # each particle weighted by its rank's time per particle
+                cost = work[rank, 2] / max(p.n, 1)
+                hist = world.sum(histogram(p.pos[axis], lo, hi, weights=cost))
+            else:
+                hist = world.sum(histogram(p.pos[axis, :p.n_fluid], lo, hi))
+            slabs = Slabs.balanced(hist, axis, lo, hi, world.size)
             try:
                 _check_widths(slabs, self.halo_width)
                 self.slabs = slabs
                 self.stats["recuts"] += 1
             except DecompositionError:
                 pass  # keep the cuts: balanced ones would be narrower than the halo
+        if uneven or measured:
+            self._work_s, self._work_steps = 0.0, 0
         # migration: every particle to the rank of its slab, with its whole state
         dest = self.slabs.owner(p.pos[axis])
         leaving = dest != rank
@@ -301,7 +354,9 @@ class DistributedBackend(Backend):
     # --- the operations of a step -----------------------------------------------------------------
     def apply_walls(self, sim) -> None:
         self._fresh(sim)
+        t0 = time.perf_counter()
         self.inner.apply_walls(sim)
+        self._work_s += time.perf_counter() - t0
         self._stale = True  # the walls' densities: the halo walls take their owners'
 
     def update_pressure(self, sim) -> None:
@@ -310,7 +365,9 @@ class DistributedBackend(Backend):
 
     def pair_rates(self, sim) -> None:
         self._fresh(sim)
+        t0 = time.perf_counter()
         self.inner.pair_rates(sim)
+        self._work_s += time.perf_counter() - t0
         self.inner.to_host(sim)
         halo = self._halo_all
         sim.drho[halo] = 0.0
@@ -371,14 +428,15 @@ class DistributedBackend(Backend):
         return 0, 0, 0
 
 
-def halo_width(sim) -> float:
-    """The kernel's reach, twice with the SPS stress pass, plus the skin (module docstring)."""
+def halo_width(sim) -> tuple[float, float]:
+    """``(width, skin)`` of the halo: the kernel's reach, twice with the SPS stress pass, plus
+    the skin (module docstring), in metres."""
     from ..kernels import support_radius
 
     scheme = sim.scheme
     support = support_radius(scheme.kernel) * scheme.h
     passes = 2 if scheme.viscosity == "laminar_sps" else 1
-    return support * (passes + HALO_SKIN)
+    return support * (passes + HALO_SKIN), support * HALO_SKIN
 
 
 def distribute(sim, world, lower, upper) -> DistributedBackend:
@@ -391,13 +449,15 @@ def distribute(sim, world, lower, upper) -> DistributedBackend:
     axis = cut_axis(lower, upper)
     lo, hi = float(lower[axis]), float(upper[axis])
     slabs = Slabs.balanced(histogram(p.pos[axis, :p.n_fluid], lo, hi), axis, lo, hi, world.size)
-    width = halo_width(sim)
+    width, skin = halo_width(sim)
     _check_widths(slabs, width)
     sim.to_host()
     mine = np.flatnonzero(slabs.owner(p.pos[axis]) == world.rank)
-    p.extras.pop(TAG, None)
+    for name in OWN_EXTRAS:
+        p.extras.pop(name[len("extra_"):], None)
     _assemble(p, [(_take(_state(p), mine), int(np.searchsorted(mine, p.n_fluid)))])
-    backend = DistributedBackend(sim.backend, world, slabs, width)
+    backend = DistributedBackend(sim.backend, world, slabs, width, skin)
+    backend.first_step = sim.step_count
     sim.backend = backend
     backend.sort(sim, boundary=True)
     sim.update_pressure()

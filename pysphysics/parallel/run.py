@@ -151,8 +151,10 @@ def exchange_report(world, backend, sim) -> str:
     migrated = sum(r[0] for r in per_rank)
     halo = [r[1] for r in per_rank]
     own = [r[5] for r in per_rank]
-    share = [100 * (r[2] + r[3]) / r[4] if r[4] else 0.0 for r in per_rank]
-    return (f"MPI: {migrated} migrations, {st['recuts']} re-cuts; particles per rank now "
-            f"{own}, halos {halo}; exchange share of the step per rank "
-            f"{', '.join(f'{v:.1f} %' for v in share)}")
 
+    def shares(k):
+        return ", ".join(f"{100 * r[k] / r[4] if r[4] else 0.0:.1f} %" for r in per_rank)
+    return (f"MPI: {migrated} migrations, {st['recuts']} re-cuts, {st['rebuilds']} halo rebuilds "
+            f"in {sim.step_count - backend.first_step} steps; particles per rank now "
+            f"{own}, halos {halo}; share of the step per rank: halo rebuild and migration "
+            f"{shares(2)}, halo refreshes {shares(3)}")
