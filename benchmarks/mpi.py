@@ -24,8 +24,9 @@ whole state of each halo particle, ``STATE_BYTES``) every so many steps (as meas
 ``refreshes`` + 1 refreshes of position, velocity and density (``(2 dim + 1) 8`` bytes each) per
 step (1 + 1 with dynamic walls, 3 + 1 with mDBC), each a message of latency alpha, bytes at
 bandwidth beta; the compute per step from the serial rate measured here, over the rank's own
-particles and its halo (whose rates the pair loop computes too). The efficiency is the share of
-a rank's time that advances its own particles. Beside it, the halo of a recursive bisection
+particles and its halo (whose rows the pair loop skips: a halo particle costs what a particle's
+step costs outside the pair loop, its sort, equation of state and updates, the share measured
+here). The efficiency is the share of a rank's time that advances its own particles. Beside it, the halo of a recursive bisection
 into blocks, which pysphysics does not do: where the slabs' halo outgrows the slab.
 """
 
@@ -46,7 +47,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from pysphysics.parallel.distributed import HALO_SKIN  # noqa: E402
+from pysphysics.parallel.distributed import HALO_SKIN
 
 CASES = {
     # name: (case file, dx, end time): runs of 15-30 s of stepping on one core
@@ -98,8 +99,10 @@ def run(case, dx, end, out: Path, ranks: int, threads: int = 1) -> dict:
         sys.exit(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
     summary = json.loads((out / "summary.json").read_text())
     log = (out / "run.log").read_text()
+    t = summary["timings"]
     result = {"rate": summary["particle_steps_per_second"], "particles": summary["particles"],
-              "steps": summary["steps"], "wall_s": summary["wall_time"]}
+              "steps": summary["steps"], "wall_s": summary["wall_time"],
+              "outside_pair_loop": 1.0 - t["pair_loop"] / t["step"] if t["step"] else 0.0}
     if ranks > 1:
         start = re.search(r"MPI: \d+ ranks.*halos \[([\d, ]+)\]", log)
         rebuilds = re.search(r"(\d+) halo rebuilds in (\d+) steps", log)
@@ -144,7 +147,8 @@ def halo_model(case, dx) -> dict:
             "refreshes_per_step": 3 if setup.simulation.walls is not None else 1}
 
 
-def cluster_model(rate_per_core: float, rebuild_every: float, dim: int = 3) -> list[dict]:
+def cluster_model(rate_per_core: float, rebuild_every: float, halo_cost: float,
+                  dim: int = 3) -> list[dict]:
     """Communication and compute per step for a 3D flume 50 L x 2 L x 1 L, cut in slabs along
     its length, h = 1.7 dx, W = (1 + skin) 2h (one support and the skin), one rank per core
     computing at ``rate_per_core`` particle-steps/s, a halo rebuild every ``rebuild_every``
@@ -167,8 +171,7 @@ def cluster_model(rate_per_core: float, rebuild_every: float, dim: int = 3) -> l
                 bytes_step = 2 * halo_side * per_step
                 messages = 2 * (refreshes + 1) + 3 / rebuild_every * math.log2(ranks)
                 t_comm = messages * ALPHA_S + bytes_step / BETA_BYTES_S
-                # a halo particle's rates are computed too (and discarded): part of the work
-                t_comp = (per_rank + 2 * halo_side) / rate_per_core
+                t_comp = (per_rank + halo_cost * 2 * halo_side) / rate_per_core
                 rows.append({"N": n, "ranks": ranks, "dx": dx, "slab_m": slab, "slab_ok": ok,
                              "bisection_halo": bisection_halo(ranks, w, dx),
                              "per_rank": per_rank, "halo_per_rank": 2 * halo_side,
@@ -244,13 +247,16 @@ def main() -> None:
     three = results.get("3D SPHERIC 2")
     rate = three["rounds"][-1][0]["rate"] if three else 1e6
     every = (three or results[next(iter(results))])["rounds"][-1][1]["steps_per_rebuild"]
+    outside = (three or results[next(iter(results))])["rounds"][-1][0]["outside_pair_loop"]
     print(f"\nModel, 3D flume 50 x 2 x 1, slabs, {rate / 1e6:.2f} M particle-steps/s per rank "
           f"(the 3D serial rate measured above), a halo rebuild every {every:.0f} steps (measured "
           f"above), alpha = {ALPHA_S * 1e6:.0f} us, beta = {BETA_BYTES_S / 1e9:.0f} GB/s:")
+    print(f"A halo particle costs {outside:.2f} of an owned one: the share of the serial step "
+          "outside the pair loop, measured above (the loop skips the halos' rows)")
     print("| particles | ranks | slab / halo | particles per rank | halo per rank | refreshes | "
           "MB per step | comm ms | compute ms | comm share | efficiency | bisection's halo |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for row in cluster_model(rate, every):
+    for row in cluster_model(rate, every, outside):
         print(f"| {row['N']:.0e} | {row['ranks']} | {row['slab_m'] / ((1 + HALO_SKIN) * 2 * 1.7 * row['dx']):.1f}"
               f"{'' if row['slab_ok'] else ' (too thin)'} | {row['per_rank']:.3g} | "
               f"{row['halo_per_rank']:.3g} ({100 * row['halo_fraction']:.0f} %) | "

@@ -53,6 +53,9 @@ class PairState(NamedTuple):
     sound: np.ndarray  # (n,) speed of sound c (m/s)
     sps: np.ndarray  # (6, n) SPS stress tau/rho^2 (laminar_sps only, else a placeholder)
     n_fluid: int  # particles 0..n_fluid-1 are fluid, the rest walls
+    #: (n,) uint8, 1 for a particle whose rates are not evaluated (0 written): a parallel run's
+    #: halo copies, whose owners evaluate them; size 0: every particle's
+    passive: np.ndarray
 
 
 class PairConstants(NamedTuple):
@@ -261,17 +264,20 @@ class Scheme:
                        self.smagorinsky, self.blin, out)
         return out
 
-    def rates(self, particles, cells, p_over_rho2, sound, drho, acc, visc_max, gravity):
-        """Evaluate d rho/dt (all particles) and d v/dt (fluid) into ``drho`` and ``acc``."""
+    def rates(self, particles, cells, p_over_rho2, sound, drho, acc, visc_max, gravity,
+              passive=None):
+        """Evaluate d rho/dt (all particles) and d v/dt (fluid) into ``drho`` and ``acc``;
+        ``passive`` (uint8 per particle, 1: not evaluated, its rates 0), None for all."""
         sps = self.sps_stress(particles, cells) if self.viscosity == "laminar_sps" else _NO_SPS
         grid, nthreads, fixed = cells.grid(), get_num_threads(), self._loop_constants
         volume = _NO_VOLUME[self.precision]
         if self.diffusion != "none":  # m/rho in the loop's precision, read by diffusion only
             volume = np.divide(particles.mass, particles.rho, casting="same_kind",
                                out=self._array("volume", (particles.n,), volume.dtype))
+        passive = _NO_PASSIVE if passive is None else passive
         if self.precision == "float64":
             self._loop(PairState(particles.pos, particles.vel, particles.rho, particles.mass,
-                                 volume, p_over_rho2, sound, sps, particles.n_fluid),
+                                 volume, p_over_rho2, sound, sps, particles.n_fluid, passive),
                        grid, PairConstants(*fixed, gravity), PairRates(drho, acc, visc_max),
                        nthreads)
             return
@@ -287,10 +293,14 @@ class Scheme:
         outs = [self._array("drho32", (n,), f), self._array("acc32", (dim, n), f),
                 self._array("vmax32", (n,), f)]
         vel, rho, mass, pr2, c, sps32, g32 = ins
-        state = PairState(particles.pos, vel, rho, mass, volume, pr2, c, sps32, particles.n_fluid)
+        state = PairState(particles.pos, vel, rho, mass, volume, pr2, c, sps32, particles.n_fluid,
+                          passive)
         self._loop(state, grid, PairConstants(*fixed, g32), PairRates(*outs), nthreads)
         for dst, src in zip((drho, acc, visc_max), outs):
             np.copyto(dst, src)
+
+
+_NO_PASSIVE = np.zeros(0, dtype=np.uint8)  # every particle's rates evaluated
 
 
 @njit(**INLINE)
@@ -309,9 +319,11 @@ def _separation(xi, yi, zi, x, y, z, j, dim, h):
 
 @njit(**SERIAL)
 def wall_continuity_rates(kernel_id, dim, lo, hi, wall_blocks, x, y, z, vx, vy, vz, mass, cell,
-                          ncell, reach, fluid_start, h, kernel_alpha, drho, visc_max):
+                          ncell, reach, fluid_start, h, kernel_alpha, drho, visc_max, passive,
+                          masked):
     """d rho_i/dt = sum_j m_j v_ij . grad_i W_ij over the fluid for wall particles lo..hi-1
-    (``wall_blocks`` 1), or 0 (0: the wall model sets their density); ``visc_max`` of walls is 0.
+    (``wall_blocks`` 1), or 0 (0: the wall model sets their density, or ``masked`` and
+    ``passive[i]``: see :class:`PairState`); ``visc_max`` of walls is 0.
 
     Of a wall particle's rates only d rho/dt is used (dynamic boundaries): its acceleration is
     not, the density diffusion skips walls, and |v_ij . r_ij| / (r_ij^2 + eta^2) of a wall-fluid
@@ -329,7 +341,7 @@ def wall_continuity_rates(kernel_id, dim, lo, hi, wall_blocks, x, y, z, vx, vy, 
     for i in range(lo, hi):
         ar = real(h, 0.0)
         visc_max[i] = ar
-        if wall_blocks and cell[i] != dry_cell:
+        if wall_blocks and cell[i] != dry_cell and not (masked and passive[i]):
             cc = cell_coords(cell[i], ncell, dim)
             wet = False
             for row in range(nrows):
@@ -371,6 +383,8 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, state, grid, consts, 
     pos, vel, rho, mass = state.pos, state.vel, state.rho, state.mass
     volume, p_over_rho2, sound, sps = state.volume, state.p_over_rho2, state.sound, state.sps
     n_fluid = state.n_fluid
+    passive = state.passive
+    masked = passive.size > 0
     cell, ncell, reach = grid.cell, grid.ncell, grid.reach
     fluid_start, boundary_start = grid.fluid_start, grid.boundary_start
     h, support, kernel_alpha, eta2 = consts.h, consts.support, consts.kernel_alpha, consts.eta2
@@ -406,8 +420,14 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, state, grid, consts, 
             if hi > n_fluid:  # the chunk's walls
                 wall_continuity_rates(kernel_id, dim, max(lo, n_fluid), hi, wall_blocks, x, y, z,
                                       vx, vy, vz, mass, cell, ncell, reach, fluid_start, h,
-                                      kernel_alpha, drho, visc_max)
+                                      kernel_alpha, drho, visc_max, passive, masked)
             for i in range(lo, min(hi, n_fluid)):
+                if masked and passive[i]:
+                    drho[i] = 0.0
+                    visc_max[i] = 0.0
+                    for d in range(dim):
+                        acc[d, i] = 0.0
+                    continue
                 xi = x[i]
                 yi = y[i]
                 zi = z[i]

@@ -76,6 +76,9 @@ class Simulation:
     bodies: object = None
     #: what does the operations of a step on the particles (:class:`pysphysics.backends.Backend`)
     backend: object = field(default_factory=CpuBackend)
+    #: uint8 per particle, 1 where the pair loop need not evaluate the rates (a parallel run's
+    #: halo copies, set by its backend at each sort); None: everywhere
+    passive: object = None
     time: float = 0.0
     step_count: int = 0
     #: seconds spent so far: "sort" (cell lists), "rates" (pressure + pair loop), "pair_loop" (the

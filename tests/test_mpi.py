@@ -126,6 +126,12 @@ def runs(tmp_path_factory):
     pysphysics([*wave, "--out", base / "serial_wave"])
     pysphysics([*wave, "--out", base / "ranks2_wave"], ranks=2)
     out["serial_wave"], out["ranks2_wave"] = base / "serial_wave", base / "ranks2_wave"
+    # SPHERIC Benchmark 2 in 3D: mDBC walls, the leapfrog, wire gauges and wall pressure sensors
+    spheric = [ROOT / "cases" / "spheric_test2.toml", "--set", "resolution.dx=0.04",
+               "--end-time", "0.04"]
+    pysphysics([*spheric, "--out", base / "serial_spheric"])
+    pysphysics([*spheric, "--out", base / "ranks2_spheric"], ranks=2)
+    out["serial_spheric"], out["ranks2_spheric"] = base / "serial_spheric", base / "ranks2_spheric"
     return out
 
 
@@ -189,17 +195,23 @@ def test_wall_passes_filter_and_sps_on_two_ranks_match_the_serial_run(runs):
     assert "halo 0.391 m wide" in _log(runs["ranks2_passes"])
 
 
-def test_wave_tank_on_two_ranks_matches_the_serial_run(runs):
-    """The paddle's particles are placed by each rank from their rest positions; the gauges of
-    the case read on either side of the cut."""
-    a, ma = by_id(runs["serial_wave"])
-    b, mb = by_id(runs["ranks2_wave"])
+@pytest.mark.parametrize("name, records", [
+    # the paddle's particles placed by each rank from their rest positions, the damping zone
+    ("wave", ("surface.csv", "probes.csv")),
+    # mDBC walls, the leapfrog, wire gauges and wall pressure sensors, in 3D
+    ("spheric", ("surface.csv", "sensors.csv"))])
+def test_case_on_two_ranks_matches_the_serial_run_and_its_gauges(runs, name, records):
+    a, ma = by_id(runs[f"serial_{name}"])
+    b, mb = by_id(runs[f"ranks2_{name}"])
     assert ma["step"] == mb["step"]
     assert np.abs(a["pos"] - b["pos"]).max() < POSITION_TOLERANCE
     assert np.abs(a["vel"] - b["vel"]).max() < VELOCITY_TOLERANCE
-    for name in ("surface.csv",):
-        sa, sb = _csv(runs["serial_wave"] / "gauges" / name), _csv(runs["ranks2_wave"] / "gauges" / name)
-        assert sa.shape == sb.shape and np.allclose(sa, sb, rtol=1e-6, atol=1e-9, equal_nan=True)
+    assert np.abs(a["rho"] - b["rho"]).max() < DENSITY_TOLERANCE
+    for record in records:  # 7 significant digits in the CSV
+        sa = _csv(runs[f"serial_{name}"] / "gauges" / record)
+        sb = _csv(runs[f"ranks2_{name}"] / "gauges" / record)
+        assert sa.shape == sb.shape and sa.shape[0] > 2
+        assert np.allclose(sa, sb, rtol=1e-6, atol=1e-9, equal_nan=True)
 
 
 def test_parallel_frames_read_like_serial_ones(runs):
@@ -283,3 +295,30 @@ def test_scenes_that_need_the_whole_body_are_refused_naming_the_key():
     with pytest.raises(ParallelCaseError, match=r"\[tank_motion\]"):
         check_case(SimpleNamespace(bodies=None, tank_motion=object()), world)
     check_case(SimpleNamespace(bodies=None, tank_motion=None), world)
+
+
+def test_the_pair_loop_skips_passive_rows_and_only_them():
+    """The halo rows a rank does not evaluate: 0 written, every other row unchanged."""
+    from pysphysics.assemble import build
+    from pysphysics.io.casefile import load_case
+
+    sim = build(load_case(CASE_2D, ["resolution.dx=0.05", "boundaries.model=dynamic"])).simulation
+    p = sim.particles
+    p.vel[:, : p.n_fluid] = np.random.default_rng(5).normal(0.0, 0.1, (p.dim, p.n_fluid))
+    sim.update_pressure()
+
+    def rates(passive):
+        drho, acc, vmax = np.zeros(p.n), np.zeros((p.dim, p.n)), np.zeros(p.n)
+        sim.scheme.rates(p, sim.cells, sim.p_over_rho2, sim.sound, drho, acc, vmax, sim.gravity,
+                         passive)
+        return drho, acc, vmax
+
+    full = rates(None)
+    passive = np.zeros(p.n, dtype=np.uint8)
+    passive[::3] = 1  # fluid and walls
+    masked = rates(passive)
+    on = passive == 0
+    assert np.abs(full[0]).max() > 0 and np.abs(full[0][p.n_fluid:]).max() > 0
+    for a, b in zip(full, masked):
+        assert np.array_equal(a[..., on], b[..., on])
+        assert not np.any(b[..., ~on])

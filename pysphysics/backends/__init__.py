@@ -144,7 +144,7 @@ class Backend(ABC):
     def apply_walls(self, sim) -> None:
         """The wall model's pass before the rates (``sim.walls``, mDBC; only called when it is
         not None). Reads ``p.pos, rho, mass, pid`` of the fluid, the cell list and the model's
-        ghost points; writes ``p.rho`` of the walls."""
+        ghost points; writes ``p.rho`` of the walls (not of those flagged in ``sim.passive``)."""
 
     @abstractmethod
     def update_pressure(self, sim) -> None:
@@ -154,7 +154,8 @@ class Backend(ABC):
     def pair_rates(self, sim) -> None:
         """The pair loop of ``sim.scheme`` (with its SPS stress pass). Reads ``p.pos, vel, rho,
         mass, n_fluid``, ``sim.p_over_rho2, sound, gravity`` and the cell list; writes
-        ``sim.drho`` (all), ``sim.acc`` (fluid, gravity included) and ``sim.visc_max``."""
+        ``sim.drho`` (all), ``sim.acc`` (fluid, gravity included) and ``sim.visc_max``; 0 for
+        the particles flagged in ``sim.passive`` (uint8 per particle; None: none flagged)."""
 
     @abstractmethod
     def step_maxima(self, sim) -> tuple:

@@ -74,7 +74,7 @@ class CpuBackend(Backend):
         sim.cells.sort(sim.particles, fluid=True, boundary=boundary)
 
     def apply_walls(self, sim) -> None:
-        sim.walls.apply(sim.particles, sim.cells)
+        sim.walls.apply(sim.particles, sim.cells, sim.passive)
 
     def update_pressure(self, sim) -> None:
         update_pressure_terms(sim.particles.rho, sim.rho0, sim.tait_b, sim.gamma, sim.c0,
@@ -82,7 +82,7 @@ class CpuBackend(Backend):
 
     def pair_rates(self, sim) -> None:
         sim.scheme.rates(sim.particles, sim.cells, sim.p_over_rho2, sim.sound, sim.drho, sim.acc,
-                         sim.visc_max, sim.gravity)
+                         sim.visc_max, sim.gravity, sim.passive)
 
     def step_maxima(self, sim) -> tuple:
         p = sim.particles

@@ -302,9 +302,11 @@ def _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ncell, r
 @njit(**PARALLEL)
 def mdbc_wall_density(kernel_id, dim, pos, rho, mass, pid, ghost, n_fluid, nthreads, ncell, reach,
                       origin, inv_cell, fluid_start, h, kernel_alpha, rho0, min_kernel_sum,
-                      min_fit_ratio):
+                      min_fit_ratio, passive):
     """Set ``rho[b]`` of every wall particle ``b >= n_fluid`` from the fluid around its ghost point
-    ``ghost[:, pid[b]]`` (module docstring). Reads the fluid block only.
+    ``ghost[:, pid[b]]`` (module docstring). Reads the fluid block only. A wall with
+    ``passive[b]`` 1 (``passive`` of size 0: none) keeps its density: a parallel run's halo
+    copy, which takes its owner's.
 
     Chunks of walls dealt round-robin to the ``nthreads`` threads, as in the pair loop: the wet
     walls are a few regions of the wall block, which halves would give to one thread.
@@ -313,6 +315,7 @@ def mdbc_wall_density(kernel_id, dim, pos, rho, mass, pid, ghost, n_fluid, nthre
     dim = literally(dim)
     n = rho.size
     inv_h = 1.0 / h
+    masked = passive.size > 0
     nchunks = (n - n_fluid + CHUNK - 1) // CHUNK
     for t in prange(nthreads):
         a = np.empty((dim + 1, dim + 1))  # the fit's system, per thread
@@ -320,10 +323,15 @@ def mdbc_wall_density(kernel_id, dim, pos, rho, mass, pid, ghost, n_fluid, nthre
         for chunk in range(t, nchunks, nthreads):
             lo = n_fluid + chunk * CHUNK
             for b in range(lo, min(lo + CHUNK, n)):
+                if masked and passive[b]:
+                    continue
                 rho[b] = _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ncell,
                                               reach, origin, inv_cell, fluid_start, inv_h,
                                               kernel_alpha, rho0, min_kernel_sum,
                                               min_fit_ratio, a, v)
+
+
+_NO_PASSIVE = np.zeros(0, dtype=np.uint8)
 
 
 class ModifiedDynamicBoundary:
@@ -396,8 +404,9 @@ class ModifiedDynamicBoundary:
             cols = particles.pid[idx]
             self.ghost[:, cols] = rot @ self.ghost_rest[:, cols] + shift[:, None]
 
-    def apply(self, particles, cells) -> None:
-        """Overwrite the wall particles' density from the fluid (before the equation of state)."""
+    def apply(self, particles, cells, passive=None) -> None:
+        """Overwrite the wall particles' density from the fluid (before the equation of state);
+        ``passive``: see :func:`mdbc_wall_density` (None: every wall)."""
         if self.moving:
             self.follow_motions(particles)
         if self._pass is None:
@@ -405,4 +414,4 @@ class ModifiedDynamicBoundary:
         self._pass(particles.pos, particles.rho, particles.mass, particles.pid, self.ghost,
                    particles.n_fluid, get_num_threads(), cells.ncell, cells.reach, cells.origin,
                    cells.inv_cell, cells.fluid_start, self.h, self.kernel_alpha, self.rho0,
-                   MIN_KERNEL_SUM, MIN_FIT_RATIO)
+                   MIN_KERNEL_SUM, MIN_FIT_RATIO, _NO_PASSIVE if passive is None else passive)

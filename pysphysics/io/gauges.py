@@ -307,6 +307,8 @@ class GaugeRecorder(PeriodicSampler):
     def sample(self, sim):
         from ..interpolation import Interpolator
 
+        if self.reducer is not None:
+            self.reducer.refresh(sim)  # the halos where their owners have them now
         sim.to_host()  # a device backend's state, copied back to the host arrays read here
         p = sim.particles
         nf = p.n_fluid

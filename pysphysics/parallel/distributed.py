@@ -24,10 +24,10 @@ What the wrapper adds to each operation of a step:
   since: an integrator update, the damping zone, the wall pass, the filter), one non-blocking
   exchange with each neighbour. Every pass reading neighbours then sees the owners' state: the
   mDBC wall densities the owners computed, the predicted half-step state, the filtered density.
-- ``pair_rates``: the halos' rates (incomplete neighbourhoods near the slab's outer edge) are set
-  to zero after the loop, so the time step's maxima are those of owned particles (a halo's
-  velocity and sound speed are its owner's); the integrators move halos with zero rates, and the
-  next exchange replaces them.
+- ``pair_rates``: the halos' rates are not evaluated (``sim.passive``: the pair loop skips their
+  rows and writes 0), which saves their work and keeps the time step's maxima those of owned
+  particles (a halo's velocity and sound speed are its owner's); the integrators move halos with
+  zero rates, and the next refresh replaces them.
 - ``step_maxima``: maxima and the non-finite count reduced over the ranks: every rank takes the
   same step.
 - ``classify``: the guards count owned particles only, summed over the ranks; when a guard fails
@@ -190,6 +190,9 @@ class DistributedBackend(Backend):
             self._fresh(sim)  # the halos where their owners have them, then into their cells
         self.inner.sort(sim, boundary=boundary)
         self._index(sim.particles)
+        passive = np.zeros(sim.particles.n, dtype=np.uint8)
+        passive[self._halo_all] = 1
+        sim.passive = passive
         self._stale = False
         self._work_steps += 1
 
@@ -366,14 +369,8 @@ class DistributedBackend(Backend):
     def pair_rates(self, sim) -> None:
         self._fresh(sim)
         t0 = time.perf_counter()
-        self.inner.pair_rates(sim)
+        self.inner.pair_rates(sim)  # the halos' rows not evaluated: sim.passive
         self._work_s += time.perf_counter() - t0
-        self.inner.to_host(sim)
-        halo = self._halo_all
-        sim.drho[halo] = 0.0
-        sim.visc_max[halo] = 0.0
-        sim.acc[:, self._halo_fluid] = 0.0
-        self.inner.to_device(sim)
 
     def step_maxima(self, sim) -> tuple:
         amax, vmax, cmax, mu, nonfinite = self.inner.step_maxima(sim)

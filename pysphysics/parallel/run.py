@@ -71,6 +71,11 @@ class GaugeReducer:
     def sum(self, values) -> np.ndarray:
         return self.world.sum(np.ascontiguousarray(values, dtype=np.float64))
 
+    def refresh(self, sim) -> None:
+        """The halos' state made their owners' (after a step they hold a drift of their own)."""
+        if self.backend._stale:
+            self.backend.refresh(sim)
+
 
 def stop_together(world, stop):
     """The stop request (SIGINT/SIGTERM) of any rank, for every rank, at the same step."""
