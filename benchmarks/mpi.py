@@ -47,6 +47,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from divider_floor import cpu_model  # benchmarks/, the script's folder
+
 from pysphysics.parallel.distributed import HALO_SKIN
 
 CASES = {
@@ -65,19 +67,6 @@ STATE_BYTES = 16 * 8
 #: a cluster's interconnect: 2 microseconds a message, 10 GB/s (100 Gb/s InfiniBand HDR-class)
 ALPHA_S = 2e-6
 BETA_BYTES_S = 10e9
-
-
-def cpu_model() -> str:
-    try:
-        text = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown CPU"
-    fields = dict(ln.split(":", 1) for ln in text.splitlines() if ":" in ln)
-    name = fields.get("Model name", "?").strip()
-    flags = fields.get("Flags", "")
-    simd = "AVX-512" if "avx512f" in flags else ("AVX2" if "avx2" in flags else "no AVX2")
-    return (f"{name} (family {fields.get('CPU family', '?').strip()}, model "
-            f"{fields.get('Model', '?').strip()}, {simd}), {os.cpu_count()} cores")
 
 
 def mpiexec() -> str:
@@ -210,7 +199,7 @@ def main() -> None:
     cases = QUICK if args.quick else CASES
     if args.no_3d:
         cases = {k: v for k, v in cases.items() if not k.startswith("3D")}
-    print(f"CPU: {cpu_model()}")
+    print(f"CPU: {cpu_model()}, {os.cpu_count()} cores")
     print(f"load average before: {os.getloadavg()}")
     results = {}
     with tempfile.TemporaryDirectory() as tmp:

@@ -56,16 +56,16 @@ class Setup:
     bodies: object = None
     body_shapes: tuple = ()
 
-    def fluid_outside_tank(self) -> int:
-        """Fluid particles outside the tank's walls (above the walls counts as outside)."""
+    def fluid_outside_tank(self, fluid=None) -> int:
+        """Fluid particles outside the tank's walls (above the walls counts as outside), of
+        all the fluid or of the fluid particles at indices ``fluid``."""
         p = self.particles
-        nf = p.n_fluid
         wall = self.derived["wall_layers"] * self.case.resolution.dx
         lo = self.scene.tank_lower - wall
         hi = self.scene.tank_upper + wall
-        pos = p.pos[:, :nf]
+        pos = p.pos[:, : p.n_fluid] if fluid is None else p.pos[:, fluid]
         inside = np.all((pos >= lo[:, None]) & (pos <= hi[:, None]), axis=0)
-        return int(nf - inside.sum())
+        return int(pos.shape[1] - inside.sum())
 
 
 def _generator_arguments(case, dim, dx, layers, paddle_retreat=0.0):

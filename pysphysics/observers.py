@@ -175,9 +175,10 @@ class Checkpointer:
             write_checkpoint(self.run_dir, arrays, meta)
         else:
             from .io.checkpoint import write_checkpoint_manifest, write_checkpoint_part
+            from .parallel.distributed import OWN_EXTRAS
 
             idx = self.select()
-            own = {k: v[..., idx] for k, v in arrays.items() if not k.startswith("extra_mpi_")}
+            own = {k: v[..., idx] for k, v in arrays.items() if k not in OWN_EXTRAS}
             n_fluid = int(np.searchsorted(idx, sim.particles.n_fluid))
             name = write_checkpoint_part(self.run_dir, own, {**meta, "n_fluid": n_fluid},
                                          self.world.rank, self.world.size)
@@ -238,14 +239,21 @@ def body_recorder(setup, run_dir: Path, restart_time=None):
                         restart_time=restart_time)
 
 
-def write_failure_files(run_dir: Path, sim, failure):
-    """The last good state (before the failing step) and the offending particles, as VTU."""
+def failure_arrays(sim, failure):
+    """``(t_good, step_good, good, offending)``: the last good state (before the failing step)
+    and the offending particles' ``pos, vel, rho, kind, pid`` now."""
     t_good, step_good, good = sim.last_good
     p = sim.particles
     bad = np.asarray(failure.offending, dtype=np.int64)
     bad = bad[bad < p.n]
     offending = {"pos": p.pos[:, bad], "vel": p.vel[:, bad], "rho": p.rho[bad],
                  "kind": p.kind[bad], "pid": p.pid[bad]}
+    return t_good, step_good, good, offending
+
+
+def write_failure_files(run_dir: Path, sim, failure):
+    """The last good state (before the failing step) and the offending particles, as VTU."""
+    t_good, step_good, good, offending = failure_arrays(sim, failure)
     write_failure_vtus(run_dir, t_good, good, sim.time, offending)
     return t_good, step_good
 

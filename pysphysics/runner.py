@@ -164,7 +164,6 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
     if world is not None:
         world.barrier()  # the run directory is ready
         backend = parallel.split(sim, world)
-    n_particles = backend.global_count if backend is not None else setup.particles.n
     hint = restart_hint or f"--restart {run_dir}"
     log = None
     records = []
@@ -275,11 +274,11 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
         wall = time.perf_counter() - t_wall0
         dropped = sim.guards.dropped if sim.guards else 0
         if backend is None:
-            outside = setup.fluid_outside_tank()
+            n_particles, outside = setup.particles.n, setup.fluid_outside_tank()
         else:
+            n_particles = backend.global_count
             outside = parallel.owned_fluid_outside(setup, backend, world)
             dropped = int(world.sum(np.array([dropped]))[0])
-            n_particles = backend.global_count
         summary = RunSummary(run_dir, n_particles, sim.step_count, sim.time, wall,
                              clock.startup if clock else 0.0, clock.rate(sim) if clock else 0.0,
                              outside, outcome, dropped, failure, checkpoints.last_time)

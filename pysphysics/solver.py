@@ -108,12 +108,17 @@ class Simulation:
         self.sound = np.zeros(n)
         self.visc_max = np.zeros(n)
 
+    def resized(self):
+        """The particle count changed on the host: the per-particle arrays and the integrator's
+        work arrays made again (their contents are recomputed before they are read)."""
+        self._allocate()
+        self.integrator.resize(self.particles)
+
     def drop_fluid(self, indices):
         """Remove fluid particles (escaped ones, when the case asks to drop them); on the host."""
         self.backend.to_host(self)
         self.particles.drop_fluid(indices)
-        self._allocate()
-        self.integrator.resize(self.particles)
+        self.resized()
         self.backend.to_device(self)
         self.backend.sort(self, boundary=True)
         self.update_pressure()
@@ -217,8 +222,7 @@ class Simulation:
         p.kind, p.pid, p.n_fluid = arrays["kind"], arrays["pid"], int(meta["n_fluid"])
         p.extras = {k[len("extra_"):]: np.ascontiguousarray(v) for k, v in arrays.items()
                     if k.startswith("extra_")}
-        self._allocate()
-        self.integrator.resize(p)
+        self.resized()
         self.integrator.restore(meta["integrator_state"])
         self.backend.to_device(self)
         self.backend.sort(self, boundary=True)

@@ -24,22 +24,22 @@ class MpiUnavailable(RuntimeError):
     """The process was started as one of several MPI ranks but mpi4py cannot be imported."""
 
 
-def launched_size() -> int:
-    """The number of ranks the launcher started (1 without a launcher)."""
-    for name in SIZE_VARIABLES:
+def _launcher_number(names, default: int) -> int:
+    for name in names:
         value = os.environ.get(name)
         if value and value.isdigit():
             return int(value)
-    return 1
+    return default
+
+
+def launched_size() -> int:
+    """The number of ranks the launcher started (1 without a launcher)."""
+    return _launcher_number(SIZE_VARIABLES, 1)
 
 
 def launched_rank() -> int:
     """This process's rank as the launcher numbered it (0 without a launcher)."""
-    for name in RANK_VARIABLES:
-        value = os.environ.get(name)
-        if value and value.isdigit():
-            return int(value)
-    return 0
+    return _launcher_number(RANK_VARIABLES, 0)
 
 
 def abort(code: int) -> None:

@@ -132,7 +132,7 @@ class DistributedBackend(Backend):
         #: counters for the log and the benchmark: particles migrated from this rank, re-cuts,
         #: halo particles held now, and seconds spent exchanging (migration + halos, refreshes)
         self.stats = {"migrated": 0, "recuts": 0, "halo": 0, "exchange_s": 0.0,
-                      "refresh_s": 0.0, "refreshes": 0, "rebuilds": 0}
+                      "refresh_s": 0.0, "rebuilds": 0}
         inner_kernels = inner.integrate
         self._integrate = IntegrationKernels(*(self._marking(f) for f in inner_kernels))
 
@@ -155,9 +155,6 @@ class DistributedBackend(Backend):
         """Indices of the owned particles (fluid first), in the present order."""
         return self._owned
 
-    def owned_fluid_count(self, sim) -> int:
-        return int(np.searchsorted(self._owned, sim.particles.n_fluid))
-
     # --- where the state lives ------------------------------------------------------------------
     def to_device(self, sim) -> None:
         self.inner.to_device(sim)
@@ -179,20 +176,17 @@ class DistributedBackend(Backend):
             self.inner.to_host(sim)
             self._redistribute(sim)
             sim.particles.extras[REF] = sim.particles.pos.copy()
-            sim._allocate()
-            sim.integrator.resize(sim.particles)
+            sim.resized()
             self.inner.to_device(sim)
             self._need_rebuild = False
             self.stats["rebuilds"] += 1
             boundary = True  # the particle count changed: both blocks
             self.stats["exchange_s"] += time.perf_counter() - t0
         else:
-            self._fresh(sim)  # the halos where their owners have them, then into their cells
+            self.fresh_halos(sim)  # where their owners have them, then into their cells
         self.inner.sort(sim, boundary=boundary)
         self._index(sim.particles)
-        passive = np.zeros(sim.particles.n, dtype=np.uint8)
-        passive[self._halo_all] = 1
-        sim.passive = passive
+        sim.passive = (sim.particles.extras[TAG] < 0).view(np.uint8)  # the halos' rows
         self._stale = False
         self._work_steps += 1
 
@@ -281,18 +275,14 @@ class DistributedBackend(Backend):
         tag[send_left] += np.arange(1, send_left.size + 1, dtype=np.int64)
         tag[send_right] += np.arange(1, send_right.size + 1, dtype=np.int64) << _SLOT_BITS
         state["extra_" + TAG] = tag
+        # halo slots: those from the left first, then those from the right
+        n_left = 0 if from_left is None else from_left[0]["rho"].size
         parts = [(state, nf)]
-        n_left = 0
-        for received in (from_left, from_right):
-            if received is None:
-                continue
-            arrays, nfr = received
-            count = arrays["rho"].size
-            first = 0 if received is from_left else n_left
-            arrays["extra_" + TAG] = -(1 + first + np.arange(count, dtype=np.int64))
-            if received is from_left:
-                n_left = count
-            parts.append((arrays, nfr))
+        for received, first in ((from_left, 0), (from_right, n_left)):
+            if received is not None:
+                arrays, nfr = received
+                arrays["extra_" + TAG] = -(1 + first + np.arange(arrays["rho"].size))
+                parts.append((arrays, nfr))
         self._n_left = n_left
         _assemble(p, parts)
 
@@ -348,26 +338,26 @@ class DistributedBackend(Backend):
         self.inner.to_device(sim)
         self._stale = False
         self.stats["refresh_s"] += time.perf_counter() - t0
-        self.stats["refreshes"] += 1
 
-    def _fresh(self, sim) -> None:
+    def fresh_halos(self, sim) -> None:
+        """:meth:`refresh` if anything changed the state since the last one (collective)."""
         if self._stale:
             self.refresh(sim)
 
     # --- the operations of a step -----------------------------------------------------------------
     def apply_walls(self, sim) -> None:
-        self._fresh(sim)
+        self.fresh_halos(sim)
         t0 = time.perf_counter()
         self.inner.apply_walls(sim)
         self._work_s += time.perf_counter() - t0
         self._stale = True  # the walls' densities: the halo walls take their owners'
 
     def update_pressure(self, sim) -> None:
-        self._fresh(sim)
+        self.fresh_halos(sim)
         self.inner.update_pressure(sim)
 
     def pair_rates(self, sim) -> None:
-        self._fresh(sim)
+        self.fresh_halos(sim)
         t0 = time.perf_counter()
         self.inner.pair_rates(sim)  # the halos' rows not evaluated: sim.passive
         self._work_s += time.perf_counter() - t0
@@ -388,7 +378,7 @@ class DistributedBackend(Backend):
         scheme = sim.scheme
         if scheme.density_filter == "none" or step % scheme.filter_every:
             return False
-        self._fresh(sim)
+        self.fresh_halos(sim)
         ran = self.inner.filter_density(sim, step)
         self._stale = True
         return ran

@@ -73,8 +73,7 @@ class GaugeReducer:
 
     def refresh(self, sim) -> None:
         """The halos' state made their owners' (after a step they hold a drift of their own)."""
-        if self.backend._stale:
-            self.backend.refresh(sim)
+        self.backend.fresh_halos(sim)
 
 
 def stop_together(world, stop):
@@ -86,15 +85,9 @@ def stop_together(world, stop):
 
 def owned_fluid_outside(setup, backend, world) -> int:
     """``Setup.fluid_outside_tank`` over the ranks' own particles."""
-    p = setup.particles
     own = backend.owned()
-    nf = int(np.searchsorted(own, p.n_fluid))
-    wall = setup.derived["wall_layers"] * setup.case.resolution.dx
-    lo = setup.scene.tank_lower - wall
-    hi = setup.scene.tank_upper + wall
-    pos = p.pos[:, own[:nf]]
-    inside = np.all((pos >= lo[:, None]) & (pos <= hi[:, None]), axis=0)
-    return int(world.sum(np.array([nf - int(inside.sum())]))[0])
+    fluid = own[: np.searchsorted(own, setup.particles.n_fluid)]
+    return int(world.sum(np.array([setup.fluid_outside_tank(fluid)]))[0])
 
 
 def one_failure(world, guard):
@@ -116,25 +109,19 @@ def one_failure(world, guard):
 def write_failure_files(world, run_dir, sim, guard):
     """The serial run's two failure files, gathered on rank 0: the last good state of every
     rank's own particles and every rank's offending ones."""
-    from ..observers import write_failure_vtus
+    from ..observers import failure_arrays, write_failure_vtus
 
-    t_good, step_good, good = sim.last_good
+    t_good, step_good, good, offending = failure_arrays(sim, guard)
     tag = good.get("extra_" + TAG)
     own = slice(None) if tag is None else np.flatnonzero(tag >= 0)
-    names = ("pos", "vel", "rho", "mass", "kind", "pid")
-    mine_good = {k: good[k][..., own] for k in names}
-    p = sim.particles
-    bad = np.asarray(guard.offending, dtype=np.int64)
-    bad = bad[bad < p.n]
-    mine_bad = {"pos": p.pos[:, bad], "vel": p.vel[:, bad], "rho": p.rho[bad],
-                "kind": p.kind[bad], "pid": p.pid[bad]}
-    parts = world.gather((mine_good, mine_bad))
+    mine_good = {k: good[k][..., own] for k in ("pos", "vel", "rho", "mass", "kind", "pid")}
+    parts = world.gather((mine_good, offending))
     if world.root:
         def join(dicts):
             return {k: np.concatenate([d[k] for d in dicts], axis=-1) for k in dicts[0]}
         write_failure_vtus(run_dir, t_good, join([g for g, _ in parts]), sim.time,
                            join([b for _, b in parts]))
-    n_bad = world.sum(np.array([bad.size]))[0]
+    n_bad = world.sum(np.array([offending["rho"].size]))[0]
     return t_good, step_good, int(n_bad)
 
 
