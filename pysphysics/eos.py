@@ -65,12 +65,16 @@ def hydrostatic_density(depth, rho0: float, b: float, gamma: float, g: float):
     return rho0 * (1.0 + (gamma - 1.0) * rho0 * g * depth / (gamma * b)) ** (1.0 / (gamma - 1.0))
 
 
+@njit(**INLINE)
+def pressure_terms(r, rho0, b, gamma, c0):
+    """What the pair loop reads of one particle's equation of state: ``(p, p/rho^2, c)``; for
+    every backend (the CUDA backend's kernel calls it per particle)."""
+    pi = tait_pressure(r, rho0, b, gamma)
+    return pi, pi / (r * r), tait_sound_speed(r, rho0, c0, gamma)
+
+
 @njit(**PARALLEL)
 def update_pressure_terms(rho, rho0, b, gamma, c0, p, p_over_rho2, sound):
     """Per-particle EOS pass before the pair loop: p, p/rho^2 and the sound speed c."""
     for i in prange(rho.size):
-        r = rho[i]
-        pi = tait_pressure(r, rho0, b, gamma)
-        p[i] = pi
-        p_over_rho2[i] = pi / (r * r)
-        sound[i] = tait_sound_speed(r, rho0, c0, gamma)
+        p[i], p_over_rho2[i], sound[i] = pressure_terms(rho[i], rho0, b, gamma, c0)

@@ -10,15 +10,38 @@ sees the old densities).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import literally, njit, prange
 
-from .jit import PARALLEL
+from .jit import INLINE, PARALLEL
 from .kernels import kernel_value
 from .linalg import solve_small
 from .neighbours import block_row_range, cell_coords
 from .registry import Method, Parameter, Registry
 
+
+
+@njit(**INLINE)
+def shepard_particle(kernel_id, dim, i, pos, rho, mass, cell, ncell, reach, fluid_start,
+                     boundary_start, inv_h, kernel_alpha):
+    """The Shepard density of fluid particle ``i`` (:func:`shepard_density`), for every backend
+    (the CUDA backend's kernel calls it per particle)."""
+    nrows = (2 * reach + 1) ** (dim - 1)
+    num = 0.0
+    den = 0.0
+    cc = cell_coords(cell[i], ncell, dim)
+    for row in range(2 * nrows):
+        j0, j1 = block_row_range(cc, row, nrows, ncell, dim, fluid_start, boundary_start, reach)
+        for j in range(np.uint64(j0), np.uint64(j1)):
+            r2 = 0.0
+            for d in range(dim):
+                r2 += (pos[d, i] - pos[d, j]) ** 2
+            w = mass[j] * kernel_value(kernel_id, math.sqrt(r2) * inv_h, kernel_alpha)
+            num += w
+            den += w / rho[j]
+    return num / den
 
 
 @njit(**PARALLEL)
@@ -32,21 +55,58 @@ def shepard_density(kernel_id, dim, pos, rho, mass, n_fluid, cell, ncell, reach,
     kernel_id = literally(kernel_id)
     dim = literally(dim)
     inv_h = 1.0 / h
-    nrows = (2 * reach + 1) ** (dim - 1)
     for i in prange(n_fluid):
-        num = 0.0
-        den = 0.0
-        cc = cell_coords(cell[i], ncell, dim)
-        for row in range(2 * nrows):
-            j0, j1 = block_row_range(cc, row, nrows, ncell, dim, fluid_start, boundary_start, reach)
-            for j in range(np.uint64(j0), np.uint64(j1)):
-                r2 = 0.0
-                for d in range(dim):
-                    r2 += (pos[d, i] - pos[d, j]) ** 2
-                w = mass[j] * kernel_value(kernel_id, np.sqrt(r2) * inv_h, kernel_alpha)
-                num += w
-                den += w / rho[j]
-        out[i] = num / den
+        out[i] = shepard_particle(kernel_id, dim, i, pos, rho, mass, cell, ncell, reach,
+                                  fluid_start, boundary_start, inv_h, kernel_alpha)
+
+
+@njit(**INLINE)
+def mls_particle(kernel_id, dim, i, pos, rho, mass, cell, ncell, reach, fluid_start,
+                 boundary_start, inv_h, kernel_alpha, a, beta, vec):
+    """The MLS density of fluid particle ``i`` (:func:`mls_density`), for every backend; ``a``,
+    ``beta``, ``vec`` are (dim + 1)^2, dim + 1 and dim + 1 work arrays, overwritten."""
+    nrows = (2 * reach + 1) ** (dim - 1)
+    m = dim + 1
+    # zeroed by hand: numba's parfor pass dropped the per-particle zeroing of np.zeros
+    # here once row_range took cell coordinates (every particle's moments accumulated)
+    for r in range(m):
+        beta[r] = 0.0
+        for col in range(m):
+            a[r, col] = 0.0
+    num = 0.0
+    den = 0.0
+    cc = cell_coords(cell[i], ncell, dim)
+    for row in range(2 * nrows):
+        j0, j1 = block_row_range(cc, row, nrows, ncell, dim, fluid_start, boundary_start, reach)
+        for j in range(np.uint64(j0), np.uint64(j1)):
+            r2 = 0.0
+            vec[0] = 1.0
+            for d in range(dim):
+                dd = pos[d, i] - pos[d, j]
+                vec[d + 1] = dd
+                r2 += dd * dd
+            w = kernel_value(kernel_id, math.sqrt(r2) * inv_h, kernel_alpha)
+            vw = w * mass[j] / rho[j]
+            num += w * mass[j]
+            den += vw
+            for r in range(m):
+                for col in range(m):
+                    a[r, col] += vw * vec[r] * vec[col]
+    beta[0] = 1.0
+    if not solve_small(a, beta):
+        return num / den
+    acc = 0.0
+    for row in range(2 * nrows):
+        j0, j1 = block_row_range(cc, row, nrows, ncell, dim, fluid_start, boundary_start, reach)
+        for j in range(np.uint64(j0), np.uint64(j1)):
+            r2 = 0.0
+            lin = beta[0]
+            for d in range(dim):
+                dd = pos[d, i] - pos[d, j]
+                lin += beta[d + 1] * dd
+                r2 += dd * dd
+            acc += mass[j] * lin * kernel_value(kernel_id, math.sqrt(r2) * inv_h, kernel_alpha)
+    return acc
 
 
 @njit(**PARALLEL)
@@ -71,53 +131,13 @@ def mls_density(kernel_id, dim, pos, rho, mass, n_fluid, cell, ncell, reach, flu
     kernel_id = literally(kernel_id)
     dim = literally(dim)
     inv_h = 1.0 / h
-    nrows = (2 * reach + 1) ** (dim - 1)
     m = dim + 1
     for i in prange(n_fluid):
         a = np.empty((m, m))
         beta = np.empty(m)
         vec = np.empty(m)
-        # zeroed by hand: numba's parfor pass dropped the per-particle zeroing of np.zeros
-        # here once row_range took cell coordinates (every particle's moments accumulated)
-        for r in range(m):
-            beta[r] = 0.0
-            for col in range(m):
-                a[r, col] = 0.0
-        num = 0.0
-        den = 0.0
-        cc = cell_coords(cell[i], ncell, dim)
-        for row in range(2 * nrows):
-            j0, j1 = block_row_range(cc, row, nrows, ncell, dim, fluid_start, boundary_start, reach)
-            for j in range(np.uint64(j0), np.uint64(j1)):
-                r2 = 0.0
-                vec[0] = 1.0
-                for d in range(dim):
-                    dd = pos[d, i] - pos[d, j]
-                    vec[d + 1] = dd
-                    r2 += dd * dd
-                w = kernel_value(kernel_id, np.sqrt(r2) * inv_h, kernel_alpha)
-                vw = w * mass[j] / rho[j]
-                num += w * mass[j]
-                den += vw
-                for r in range(m):
-                    for col in range(m):
-                        a[r, col] += vw * vec[r] * vec[col]
-        beta[0] = 1.0
-        if not solve_small(a, beta):
-            out[i] = num / den
-            continue
-        acc = 0.0
-        for row in range(2 * nrows):
-            j0, j1 = block_row_range(cc, row, nrows, ncell, dim, fluid_start, boundary_start, reach)
-            for j in range(np.uint64(j0), np.uint64(j1)):
-                r2 = 0.0
-                lin = beta[0]
-                for d in range(dim):
-                    dd = pos[d, i] - pos[d, j]
-                    lin += beta[d + 1] * dd
-                    r2 += dd * dd
-                acc += mass[j] * lin * kernel_value(kernel_id, np.sqrt(r2) * inv_h, kernel_alpha)
-        out[i] = acc
+        out[i] = mls_particle(kernel_id, dim, i, pos, rho, mass, cell, ncell, reach, fluid_start,
+                              boundary_start, inv_h, kernel_alpha, a, beta, vec)
 
 
 _EVERY = Parameter("every", int, 30, None, "steps between filter passes", {"ge": 1})

@@ -124,6 +124,47 @@ def floor_height(x, x0, inv_step, floor_z):
     return floor_z[k] + w * (floor_z[k + 1] - floor_z[k])
 
 
+@njit(**INLINE_GUARD)
+def classify_particle(pos, rho, i, dom_lo, dom_hi, wall_lo, wall_hi, wall_top, tol, rho_lo, rho_hi,
+                      floor, x0, inv_step, floor_x, floor_z, face, solids):
+    """The flag of fluid particle ``i`` (:func:`classify_particles`), for every backend (the CUDA
+    backend's kernel calls it per particle)."""
+    dim = pos.shape[0]
+    f = 0
+    r = rho[i]
+    if not (r >= rho_lo and r <= rho_hi):
+        f = 1
+    outside = False
+    behind = False
+    for d in range(dim):
+        v = pos[d, i]
+        if not (v >= dom_lo[d] and v <= dom_hi[d]):
+            outside = True
+        if d < dim - 1:
+            if (v < wall_lo[d] - tol or v > wall_hi[d] + tol) and pos[dim - 1, i] < wall_top:
+                behind = True
+        elif v < wall_lo[d] - tol:
+            behind = True
+    z = pos[dim - 1, i]
+    if floor and z < floor_height(pos[0, i], x0, inv_step, floor_z) - tol:
+        behind = True
+    if face[3] != 0.0 and z < wall_top and pos[0, i] < face[0] + face[1] * (z - face[2]) - tol:
+        behind = True
+    for b in range(solids.shape[0]):
+        inside = True
+        for d in range(dim):
+            v = pos[d, i]
+            if v < solids[b, 0, d] + tol or v > solids[b, 1, d] - tol:
+                inside = False
+        if inside:
+            behind = True
+    if outside:
+        f = 2
+    elif behind:
+        f = 3
+    return f
+
+
 @njit(**GUARD_PARALLEL)
 def classify_particles(pos, rho, n_fluid, dom_lo, dom_hi, wall_lo, wall_hi, wall_top, tol,
                        rho_lo, rho_hi, floor_x, floor_z, face, solids, flags):
@@ -136,7 +177,6 @@ def classify_particles(pos, rho, n_fluid, dom_lo, dom_hi, wall_lo, wall_hi, wall
     Returns the counts (density, escaped, penetrated). ``floor_x`` must be evenly spaced
     (:class:`Bounds` checks it).
     """
-    dim = pos.shape[0]
     n_rho = 0
     n_out = 0
     n_pen = 0
@@ -144,38 +184,8 @@ def classify_particles(pos, rho, n_fluid, dom_lo, dom_hi, wall_lo, wall_hi, wall
     x0 = floor_x[0] if floor else 0.0
     inv_step = 1.0 / (floor_x[1] - floor_x[0]) if floor else 0.0
     for i in prange(n_fluid):
-        f = 0
-        r = rho[i]
-        if not (r >= rho_lo and r <= rho_hi):
-            f = 1
-        outside = False
-        behind = False
-        for d in range(dim):
-            v = pos[d, i]
-            if not (v >= dom_lo[d] and v <= dom_hi[d]):
-                outside = True
-            if d < dim - 1:
-                if (v < wall_lo[d] - tol or v > wall_hi[d] + tol) and pos[dim - 1, i] < wall_top:
-                    behind = True
-            elif v < wall_lo[d] - tol:
-                behind = True
-        z = pos[dim - 1, i]
-        if floor and z < floor_height(pos[0, i], x0, inv_step, floor_z) - tol:
-            behind = True
-        if face[3] != 0.0 and z < wall_top and pos[0, i] < face[0] + face[1] * (z - face[2]) - tol:
-            behind = True
-        for b in range(solids.shape[0]):
-            inside = True
-            for d in range(dim):
-                v = pos[d, i]
-                if v < solids[b, 0, d] + tol or v > solids[b, 1, d] - tol:
-                    inside = False
-            if inside:
-                behind = True
-        if outside:
-            f = 2
-        elif behind:
-            f = 3
+        f = classify_particle(pos, rho, i, dom_lo, dom_hi, wall_lo, wall_hi, wall_top, tol,
+                              rho_lo, rho_hi, floor, x0, inv_step, floor_x, floor_z, face, solids)
         flags[i] = f
         if f == 1:
             n_rho += 1

@@ -33,14 +33,93 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .jit import SERIAL
+from .jit import INLINE, SERIAL
 from .registry import Method, Parameter, Registry
+
+# The updates of one particle (one component of a vector), written once for every backend: the
+# CPU kernels below loop over the particles and call them, the CUDA backend's kernels call them
+# from one thread per particle (pysphysics.backends.cuda_kernels).
+
+
+@njit(**INLINE)
+def wall_density(r, rho0):
+    """A wall particle's density kept at or above rho0, so walls never attract the fluid
+    (Crespo et al. 2007)."""
+    return max(r, rho0)
+
+
+@njit(**INLINE)
+def symplectic_half_step(x, v, a, half):
+    """The predictor's half step of one component: ``x + dt/2 v``, ``v + dt/2 a``."""
+    return x + half * v, v + half * a
+
+
+@njit(**INLINE)
+def symplectic_full_step(x0, v0, a, dt):
+    """The corrector's step from state n with the rates at n+1/2: ``v = v0 + dt a``,
+    ``x = x0 + dt/2 (v + v0)``."""
+    v_new = v0 + dt * a
+    return x0 + 0.5 * dt * (v_new + v0), v_new
+
+
+@njit(**INLINE)
+def symplectic_density(rho_n, drho, rho_half, dt):
+    """The ratio form ``rho^{n+1} = rho^n (2 - eps)/(2 + eps)``, ``eps = -(drho/rho)^{n+1/2} dt``
+    (DualSPHysics' symplectic density update)."""
+    eps = -drho / rho_half * dt
+    return rho_n * (2.0 - eps) / (2.0 + eps)
+
+
+@njit(**INLINE)
+def corrected_extrapolation(x0, v0, a, half):
+    """The predictor-corrector's corrected half step from state n, then
+    ``phi^{n+1} = 2 phi^{n+1/2} - phi^n``, of one component: ``(x, v)``."""
+    v_half = v0 + half * a
+    x_half = x0 + half * v_half
+    return 2.0 * x_half - x0, 2.0 * v_half - v0
+
+
+@njit(**INLINE)
+def corrected_density(rho_n, drho, half):
+    """The predictor-corrector's density: ``2 (rho^n + dt/2 drho) - rho^n``."""
+    return 2.0 * (rho_n + half * drho) - rho_n
+
+
+@njit(**INLINE)
+def leapfrog_drift(x, v, a, dt, half):
+    """``x^{n+1} = x^n + dt (v^n + dt/2 a^n)`` and the predicted ``v^n + dt a^n``."""
+    return x + dt * (v + half * a), v + dt * a
+
+
+@njit(**INLINE)
+def leapfrog_kick(v, a, a_n, half):
+    """``v^{n+1} = v^n + dt/2 (a^n + a^{n+1})`` written as a correction of the prediction
+    ``v^n + dt a^n`` (the density alike)."""
+    return v + half * (a - a_n)
+
+
+@njit(**INLINE)
+def verlet_step(x, v, v_prev, a, dt, dt2, euler):
+    """One Verlet (``euler`` False) or Euler component update: ``(x, v)`` at n+1 from ``x, v``
+    at n and ``v_prev`` at n-1."""
+    x_new = x + dt * v + dt2 * a
+    if euler:
+        return x_new, v + dt * a
+    return x_new, v_prev + 2.0 * dt * a
+
+
+@njit(**INLINE)
+def verlet_density(r, r_prev, drho, dt, euler):
+    """The Verlet (or Euler) density at n+1."""
+    if euler:
+        return r + dt * drho
+    return r_prev + 2.0 * dt * drho
 
 
 @njit(**SERIAL)
 def _update_boundary_density(rho, rho_base, drho, dt, n_fluid, rho0):
     for i in range(n_fluid, rho.size):
-        rho[i] = max(rho_base[i] + dt * drho[i], rho0)
+        rho[i] = wall_density(rho_base[i] + dt * drho[i], rho0)
 
 
 @njit(**SERIAL)
@@ -53,8 +132,7 @@ def symplectic_predictor(pos, vel, rho, acc, drho, n_fluid, dt, rho0, pos0, vel0
         for i in range(n_fluid):
             pos0[d, i] = pos[d, i]
             vel0[d, i] = vel[d, i]
-            pos[d, i] += half * vel[d, i]
-            vel[d, i] += half * acc[d, i]
+            pos[d, i], vel[d, i] = symplectic_half_step(pos[d, i], vel[d, i], acc[d, i], half)
     for i in range(n_fluid):
         rho[i] += half * drho[i]
     _update_boundary_density(rho, rho_0, drho, half, n_fluid, rho0)
@@ -66,13 +144,10 @@ def symplectic_corrector(pos, vel, rho, acc, drho, n_fluid, dt, rho0, pos0, vel0
     dim = pos.shape[0]
     for d in range(dim):
         for i in range(n_fluid):
-            v_new = vel0[d, i] + dt * acc[d, i]
-            pos[d, i] = pos0[d, i] + 0.5 * dt * (v_new + vel0[d, i])
-            vel[d, i] = v_new
+            pos[d, i], vel[d, i] = symplectic_full_step(pos0[d, i], vel0[d, i], acc[d, i], dt)
     for i in range(rho.size):
-        eps = -drho[i] / rho[i] * dt
-        r = rho_0[i] * (2.0 - eps) / (2.0 + eps)
-        rho[i] = r if i < n_fluid else max(r, rho0)
+        r = symplectic_density(rho_0[i], drho[i], rho[i], dt)
+        rho[i] = r if i < n_fluid else wall_density(r, rho0)
 
 
 @njit(**SERIAL)
@@ -83,19 +158,13 @@ def verlet_update(pos, vel, rho, acc, drho, n_fluid, dt, rho0, vel_prev, rho_pre
     for d in range(dim):
         for i in range(n_fluid):
             v = vel[d, i]
-            pos[d, i] += dt * v + dt2 * acc[d, i]
-            if euler:
-                vel[d, i] = v + dt * acc[d, i]
-            else:
-                vel[d, i] = vel_prev[d, i] + 2.0 * dt * acc[d, i]
+            pos[d, i], vel[d, i] = verlet_step(pos[d, i], v, vel_prev[d, i], acc[d, i], dt, dt2,
+                                               euler)
             vel_prev[d, i] = v
     for i in range(rho.size):
         r = rho[i]
-        if euler:
-            rn = r + dt * drho[i]
-        else:
-            rn = rho_prev[i] + 2.0 * dt * drho[i]
-        rho[i] = rn if i < n_fluid else max(rn, rho0)
+        rn = verlet_density(r, rho_prev[i], drho[i], dt, euler)
+        rho[i] = rn if i < n_fluid else wall_density(rn, rho0)
         rho_prev[i] = r
 
 
@@ -146,13 +215,11 @@ def predictor_corrector_final(pos, vel, rho, acc, drho, n_fluid, dt, rho0, pos0,
     half = 0.5 * dt
     for d in range(dim):
         for i in range(n_fluid):
-            v_half = vel0[d, i] + half * acc[d, i]
-            x_half = pos0[d, i] + half * v_half
-            vel[d, i] = 2.0 * v_half - vel0[d, i]
-            pos[d, i] = 2.0 * x_half - pos0[d, i]
+            pos[d, i], vel[d, i] = corrected_extrapolation(pos0[d, i], vel0[d, i], acc[d, i],
+                                                           half)
     for i in range(rho.size):
-        r = 2.0 * (rho_0[i] + half * drho[i]) - rho_0[i]
-        rho[i] = r if i < n_fluid else max(r, rho0)
+        r = corrected_density(rho_0[i], drho[i], half)
+        rho[i] = r if i < n_fluid else wall_density(r, rho0)
 
 
 class PredictorCorrector(Symplectic):
@@ -170,13 +237,11 @@ def leapfrog_predict(pos, vel, rho, acc, drho, n_fluid, dt, rho0):
     half = 0.5 * dt
     for d in range(dim):
         for i in range(n_fluid):
-            a = acc[d, i]
-            pos[d, i] += dt * (vel[d, i] + half * a)
-            vel[d, i] += dt * a
+            pos[d, i], vel[d, i] = leapfrog_drift(pos[d, i], vel[d, i], acc[d, i], dt, half)
     for i in range(n_fluid):
         rho[i] += dt * drho[i]
     for i in range(n_fluid, rho.size):
-        rho[i] = max(rho[i] + dt * drho[i], rho0)
+        rho[i] = wall_density(rho[i] + dt * drho[i], rho0)
 
 
 @njit(**SERIAL)
@@ -187,11 +252,11 @@ def leapfrog_correct(vel, rho, acc, drho, acc_n, drho_n, n_fluid, dt, rho0):
     half = 0.5 * dt
     for d in range(dim):
         for i in range(n_fluid):
-            vel[d, i] += half * (acc[d, i] - acc_n[d, i])
+            vel[d, i] = leapfrog_kick(vel[d, i], acc[d, i], acc_n[d, i], half)
             acc_n[d, i] = acc[d, i]
     for i in range(rho.size):
-        r = rho[i] + half * (drho[i] - drho_n[i])
-        rho[i] = r if i < n_fluid else max(r, rho0)
+        r = leapfrog_kick(rho[i], drho[i], drho_n[i], half)
+        rho[i] = r if i < n_fluid else wall_density(r, rho0)
         drho_n[i] = drho[i]
 
 

@@ -74,8 +74,12 @@ def real(like, value):
 
     In compiled code a float literal is float64 and would promote float32 arithmetic to float64;
     writing constants as ``real(x, 0.5)`` keeps a float32 pair loop in float32 (the cast of a
-    literal is folded at compile time). From Python it is a plain float.
+    literal is folded at compile time). From Python it is a plain float, or a numpy scalar of
+    ``like``'s type when ``like`` is one (numba's CUDA simulator runs kernels as Python: a float32
+    kernel then keeps float32 sums there too).
     """
+    if isinstance(like, np.floating):
+        return like.dtype.type(value)
     return float(value)
 
 

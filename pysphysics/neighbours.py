@@ -14,6 +14,7 @@ wasted on far particles (which the guards of the solver report anyway).
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -27,7 +28,7 @@ def _cell_of(pos, i, origin, inv_cell, ncell, dim):
     c = 0
     stride = 1
     for d in range(dim):
-        k = int(np.floor((pos[d, i] - origin[d]) * inv_cell))
+        k = int(math.floor((pos[d, i] - origin[d]) * inv_cell))  # np.floor: no CUDA lowering
         k = min(max(k, 0), ncell[d] - 1)
         c += k * stride
         stride *= ncell[d]

@@ -6,10 +6,25 @@ and would delete the very checks these reductions make.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
-from .jit import GUARD
+from .jit import GUARD, INLINE_GUARD
+
+
+@njit(**INLINE_GUARD)
+def fluid_squares(acc, vel, rho, i):
+    """``(|a_i|^2, |v_i|^2, finite)`` of fluid particle ``i``: finite is False when its
+    acceleration, velocity or density is NaN or infinite. For every backend."""
+    a2 = 0.0
+    v2 = 0.0
+    for d in range(acc.shape[0]):
+        a2 += acc[d, i] * acc[d, i]
+        v2 += vel[d, i] * vel[d, i]
+    # math.isfinite: np.isfinite has no CUDA lowering
+    return a2, v2, math.isfinite(a2) and math.isfinite(v2) and math.isfinite(rho[i])
 
 
 @njit(**GUARD)
@@ -19,18 +34,13 @@ def step_maxima(acc, vel, rho, sound, visc_max, n_fluid):
 
     Compiled without fastmath: fastmath lets LLVM assume no NaN and would delete the check.
     """
-    dim = acc.shape[0]
     amax = 0.0
     vmax = 0.0
     cmax = 0.0
     nonfinite = 0
     for i in range(n_fluid):
-        a2 = 0.0
-        v2 = 0.0
-        for d in range(dim):
-            a2 += acc[d, i] * acc[d, i]
-            v2 += vel[d, i] * vel[d, i]
-        if not (np.isfinite(a2) and np.isfinite(v2) and np.isfinite(rho[i])):
+        a2, v2, finite = fluid_squares(acc, vel, rho, i)
+        if not finite:
             nonfinite += 1
             continue
         amax = max(amax, a2)

@@ -20,6 +20,7 @@ The passes a scheme runs beside the pair loop live in their own modules: the den
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 from typing import NamedTuple
@@ -317,6 +318,111 @@ def _separation(xi, yi, zi, x, y, z, j, dim, h):
     return dx, dy, dz, r2
 
 
+@njit(**INLINE)
+def fluid_pair(kernel_id, viscosity_id, diffusion_id, dim, i, j, own, fields, consts, sums):
+    """The pair (i, j) of a fluid particle's gather added to its ``sums`` = (``ar`` d rho_i/dt,
+    ``ax, ay, az`` d v_i/dt less gravity, ``vmax`` max |v_ij . r_ij| / (r_ij^2 + eta^2));
+    returns the five sums. The one composition of the terms of :mod:`pysphysics.terms` (the
+    module docstring's equations), for every backend: the CPU pair loop (:func:`pair_rates`) and
+    the CUDA kernel call it per pair.
+
+    ``own`` = i's fields, hoisted: (x, y, z, vx, vy, vz, rho, P/rho^2, c); ``fields`` = the
+    arrays j is read from: (x, y, z, vx, vy, vz, rho, mass, m/rho, P/rho^2, c, SPS tau/rho^2);
+    ``consts`` = (h, 1/h, kernel alpha, eta^2, support^2, 2h, ha, hb, dd, Fourtakas (a, b),
+    nu0) with ``ha, hb`` = alpha/2, beta/2 (times the wall factor for wall neighbours) and
+    ``dd`` = -2 delta h c0 (0 for wall neighbours: diffusion acts between fluid particles only).
+    Grouped in tuples because a call of over 30 arguments is compiled as a ``*args`` call, which
+    numba does not inline."""
+    xi, yi, zi, vxi, vyi, vzi, rhoi, pri, ci = own
+    x, y, z, vx, vy, vz, rho, mass, volume, p_over_rho2, sound, sps = fields
+    h, inv_h, kernel_alpha, eta2, support2, two_h, ha, hb, dd, hydrostatic_coef, nu0 = consts
+    ar, ax, ay, az, vmax = sums
+    dx, dy, dz, r2 = _separation(xi, yi, zi, x, y, z, j, dim, h)
+    zero = real(h, 0.0)
+    # Branch-free: the clamped kernel gradient is zero outside the support and zeroes every term
+    # (25 % faster than a masked body in float64).
+    q = math.sqrt(r2) * inv_h  # math.sqrt: np.sqrt has no CUDA lowering
+    f = kernel_gradient(kernel_id, q, kernel_alpha, h)
+    dvx = vxi - vx[j]
+    dvy = zero
+    dvz = vzi - vz[j]
+    vdotr = dvx * dx + dvz * dz
+    if dim == 3:
+        dvy = vyi - vy[j]
+        vdotr += dvy * dy
+    mj = mass[j]
+    rhoj = rho[j]
+    r2e = r2 + eta2
+    inv_rho_sum = zero
+    inv_both = zero
+    if viscosity_id == NO_VISCOSITY:
+        inv_r2e = real(h, 1.0) / r2e
+    else:
+        inv_r2e, inv_rho_sum, inv_both = pair_reciprocals(r2e, rhoi + rhoj)
+    w = vdotr * inv_r2e
+    mf = mj * f
+    ar += continuity_term(mf, vdotr)
+    if diffusion_id != NO_DIFFUSION:
+        ar += density_diffusion(rhoi, rhoj, volume[j], f, r2, inv_r2e, dz, dd, hydrostatic_coef,
+                                diffusion_id == FOURTAKAS)
+    coef = pressure_term(pri, p_over_rho2[j])
+    if viscosity_id == ARTIFICIAL_VISCOSITY:
+        coef += artificial_viscosity(w, inv_rho_sum, two_h, ci, sound[j], ha, hb)
+    vmax = fmax(vmax, abs(w) if r2 < support2 else zero)
+    s = -mf * coef
+    ax += s * dx
+    az += s * dz
+    if dim == 3:
+        ay += s * dy
+    if viscosity_id == LAMINAR_VISCOSITY or viscosity_id == LAMINAR_SPS:
+        lam = laminar_viscosity(mf, r2, inv_both, nu0)
+        ax += lam * dvx
+        az += lam * dvz
+        if dim == 3:
+            ay += lam * dvy
+    if viscosity_id == LAMINAR_SPS:
+        # sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad_i W_ij
+        txx = sps[0, i] + sps[0, j]
+        txz = sps[1, i] + sps[1, j]
+        tzz = sps[2, i] + sps[2, j]
+        ax += mf * (txx * dx + txz * dz)
+        az += mf * (txz * dx + tzz * dz)
+        if dim == 3:
+            txy = sps[3, i] + sps[3, j]
+            tyy = sps[4, i] + sps[4, j]
+            tyz = sps[5, i] + sps[5, j]
+            ax += mf * txy * dy
+            ay += mf * (txy * dx + tyy * dy + tyz * dz)
+            az += mf * tyz * dy
+    return ar, ax, ay, az, vmax
+
+
+@njit(**INLINE)
+def block_constants(blk, h, inv_h, kernel_alpha, eta2, support2, two_h, half_alpha, half_beta,
+                    wall_factor, minus_two_dhc0, hydrostatic_coef, nu0):
+    """:func:`fluid_pair`'s ``consts`` for a fluid particle's neighbours in block ``blk`` (0 the
+    fluid, 1 the walls), for every backend: density diffusion acts between fluid particles only
+    (not on or from walls), and the walls' artificial viscosity is scaled by ``wall_factor`` (a
+    friction the wall need not have)."""
+    if blk == 0:
+        return (h, inv_h, kernel_alpha, eta2, support2, two_h, half_alpha, half_beta,
+                minus_two_dhc0, hydrostatic_coef, nu0)
+    return (h, inv_h, kernel_alpha, eta2, support2, two_h, half_alpha * wall_factor,
+            half_beta * wall_factor, real(h, 0.0), hydrostatic_coef, nu0)
+
+
+@njit(**INLINE)
+def wall_pair(kernel_id, dim, i, j, x, y, z, vx, vy, vz, mass, h, inv_h, kernel_alpha):
+    """m_j v_ij . grad_i W_ij: the fluid particle j's part of wall particle i's d rho_i/dt (the
+    continuity equation of dynamic boundaries), for every backend."""
+    dx, dy, dz, r2 = _separation(x[i], y[i], z[i], x, y, z, j, dim, h)
+    vdotr = (vx[i] - vx[j]) * dx + (vz[i] - vz[j]) * dz
+    if dim == 3:
+        vdotr += (vy[i] - vy[j]) * dy
+    f = kernel_gradient(kernel_id, math.sqrt(r2) * inv_h, kernel_alpha, h)
+    return continuity_term(mass[j] * f, vdotr)
+
+
 @njit(**SERIAL)
 def wall_continuity_rates(kernel_id, dim, lo, hi, wall_blocks, x, y, z, vx, vy, vz, mass, cell,
                           ncell, reach, fluid_start, h, kernel_alpha, drho, visc_max, passive,
@@ -347,12 +453,8 @@ def wall_continuity_rates(kernel_id, dim, lo, hi, wall_blocks, x, y, z, vx, vy, 
             for row in range(nrows):
                 j0, j1 = row_range(cc, row, ncell, dim, fluid_start, reach)
                 for j in range(np.uint64(j0), np.uint64(j1)):  # i's loads hoisted by the compiler
-                    dx, dy, dz, r2 = _separation(x[i], y[i], z[i], x, y, z, j, dim, h)
-                    vdotr = (vx[i] - vx[j]) * dx + (vz[i] - vz[j]) * dz
-                    if dim == 3:
-                        vdotr += (vy[i] - vy[j]) * dy
-                    f = kernel_gradient(kernel_id, np.sqrt(r2) * inv_h, kernel_alpha, h)
-                    ar += continuity_term(mass[j] * f, vdotr)
+                    ar += wall_pair(kernel_id, dim, i, j, x, y, z, vx, vy, vz, mass, h, inv_h,
+                                    kernel_alpha)
                 wet = wet or j1 > j0
             if not wet:
                 dry_cell = cell[i]
@@ -412,6 +514,7 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, state, grid, consts, 
     # (light; dry walls almost free), whatever the fluid's share and wherever the work is. On 2
     # threads a 3D dam-break step (11 % fluid) took 0.68x the time of halves interleaved (one
     # thread had all the fluid), a 2D one 0.97x; 1 thread 1-2 % slower (benchmarks/NOTES.md).
+    fields = (x, y, z, vx, vy, vz, rho, mass, volume, p_over_rho2, sound, sps)
     nchunks = (n + CHUNK - 1) // CHUNK
     for t in prange(nthreads):
         for chunk in range(t, nchunks, nthreads):
@@ -428,15 +531,7 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, state, grid, consts, 
                     for d in range(dim):
                         acc[d, i] = 0.0
                     continue
-                xi = x[i]
-                yi = y[i]
-                zi = z[i]
-                vxi = vx[i]
-                vyi = vy[i]
-                vzi = vz[i]
-                rhoi = rho[i]
-                pri = p_over_rho2[i]
-                ci = sound[i]
+                own = (x[i], y[i], z[i], vx[i], vy[i], vz[i], rho[i], p_over_rho2[i], sound[i])
                 cc = cell_coords(cell[i], ncell, dim)
                 zero = real(h, 0.0)  # accumulators in the loop's precision
                 ar = zero
@@ -448,69 +543,15 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, state, grid, consts, 
                 # is the measured hot path, and the fluid block's rows carry the diffusion term.
                 for blk in range(2):
                     start = fluid_start if blk == 0 else boundary_start
-                    # Density diffusion acts between fluid particles only (not on or from walls).
-                    dd = minus_two_dhc0 if blk == 0 else zero
-                    # the walls' artificial viscosity scaled (a friction the wall need not have)
-                    ha = half_alpha if blk == 0 else half_alpha * wall_factor
-                    hb = half_beta if blk == 0 else half_beta * wall_factor
+                    pair_consts = block_constants(blk, h, inv_h, kernel_alpha, eta2, support2,
+                                                  two_h, half_alpha, half_beta, wall_factor,
+                                                  minus_two_dhc0, hydrostatic_coef, nu0)
                     for row in range(nrows):
                         j0, j1 = row_range(cc, row, ncell, dim, start, reach)
                         for j in range(np.uint64(j0), np.uint64(j1)):
-                            dx, dy, dz, r2 = _separation(xi, yi, zi, x, y, z, j, dim, h)
-                            # Branch-free: the clamped kernel gradient is zero outside the support
-                            # and zeroes every term (25 % faster than a masked body in float64).
-                            q = np.sqrt(r2) * inv_h
-                            f = kernel_gradient(kernel_id, q, kernel_alpha, h)
-                            dvx = vxi - vx[j]
-                            dvz = vzi - vz[j]
-                            vdotr = dvx * dx + dvz * dz
-                            if dim == 3:
-                                dvy = vyi - vy[j]
-                                vdotr += dvy * dy
-                            mj = mass[j]
-                            rhoj = rho[j]
-                            r2e = r2 + eta2
-                            if viscosity_id == NO_VISCOSITY:
-                                inv_r2e = real(h, 1.0) / r2e
-                            else:
-                                inv_r2e, inv_rho_sum, inv_both = pair_reciprocals(r2e, rhoi + rhoj)
-                            w = vdotr * inv_r2e
-                            mf = mj * f
-                            ar += continuity_term(mf, vdotr)
-                            if diffusion_id != NO_DIFFUSION:
-                                ar += density_diffusion(rhoi, rhoj, volume[j], f, r2, inv_r2e, dz,
-                                                        dd, hydrostatic_coef,
-                                                        diffusion_id == FOURTAKAS)
-                            coef = pressure_term(pri, p_over_rho2[j])
-                            if viscosity_id == ARTIFICIAL_VISCOSITY:
-                                coef += artificial_viscosity(w, inv_rho_sum, two_h, ci, sound[j],
-                                                             ha, hb)
-                            vmax = fmax(vmax, abs(w) if r2 < support2 else zero)
-                            s = -mf * coef
-                            ax += s * dx
-                            az += s * dz
-                            if dim == 3:
-                                ay += s * dy
-                            if viscosity_id == LAMINAR_VISCOSITY or viscosity_id == LAMINAR_SPS:
-                                lam = laminar_viscosity(mf, r2, inv_both, nu0)
-                                ax += lam * dvx
-                                az += lam * dvz
-                                if dim == 3:
-                                    ay += lam * dvy
-                            if viscosity_id == LAMINAR_SPS:
-                                # sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad_i W_ij
-                                txx = sps[0, i] + sps[0, j]
-                                txz = sps[1, i] + sps[1, j]
-                                tzz = sps[2, i] + sps[2, j]
-                                ax += mf * (txx * dx + txz * dz)
-                                az += mf * (txz * dx + tzz * dz)
-                                if dim == 3:
-                                    txy = sps[3, i] + sps[3, j]
-                                    tyy = sps[4, i] + sps[4, j]
-                                    tyz = sps[5, i] + sps[5, j]
-                                    ax += mf * txy * dy
-                                    ay += mf * (txy * dx + tyy * dy + tyz * dz)
-                                    az += mf * tyz * dy
+                            ar, ax, ay, az, vmax = fluid_pair(
+                                kernel_id, viscosity_id, diffusion_id, dim, i, j, own, fields,
+                                pair_consts, (ar, ax, ay, az, vmax))
                 drho[i] = ar
                 visc_max[i] = vmax
                 acc[0, i] = ax + gravity[0]

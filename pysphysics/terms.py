@@ -6,9 +6,10 @@ with ``grad_i W_ij = F r_ij``) and are inlined into the fused pair loop of :mod:
 
 from __future__ import annotations
 
-from numba import njit
+import math
 
 import numpy as np
+from numba import njit
 
 from .jit import INLINE, fmin, real
 from .registry import Method, Parameter, Registry
@@ -140,7 +141,7 @@ def sps_stress_over_rho(gxx, gxz, gzx, gzz, gxy, gyx, gyy, gyz, gzy, dim, delta,
         sxy = 0.5 * (gxy + gyx)
         syz = 0.5 * (gyz + gzy)
     ss = sxx * sxx + syy * syy + szz * szz + 2.0 * (sxy * sxy + sxz * sxz + syz * syz)
-    s_norm = np.sqrt(2.0 * ss)
+    s_norm = math.sqrt(2.0 * ss)  # np.sqrt: no CUDA lowering
     nu_t = (cs * delta) ** 2 * s_norm
     iso = (sxx + syy + szz) / 3.0
     k_iso = (2.0 / 3.0) * ci * delta * delta * s_norm * s_norm

@@ -19,9 +19,17 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..jit import SERIAL
+from ..jit import INLINE, SERIAL
 
 _EMPTY = np.zeros((1, 0))  # no n-1 velocity
+
+
+@njit(**INLINE)
+def relaxation(x, x0, inv_len, rate_max, dt):
+    """The factor exp(-sigma(x) dt) on a velocity at ``x`` >= x0 (module docstring), for every
+    backend."""
+    xi = min((x - x0) * inv_len, 1.0)
+    return math.exp(-rate_max * xi * xi * dt)
 
 
 @njit(**SERIAL)
@@ -36,8 +44,7 @@ def relax_velocities(pos, vel, n_fluid, x0, x1, rate_max, dt, extra_vel):
         x = pos[0, i]
         if x < x0:
             continue
-        xi = min((x - x0) * inv_len, 1.0)
-        f = math.exp(-rate_max * xi * xi * dt)
+        f = relaxation(x, x0, inv_len, rate_max, dt)
         for d in range(dim):
             vel[d, i] *= f
             if has_extra:

@@ -249,7 +249,7 @@ def _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ncell, r
             if dim == 3:
                 ry = (pos[1, j] - gy) * inv_h
                 q2 += ry * ry
-            w = kernel_value(kernel_id, np.sqrt(q2), kernel_alpha)
+            w = kernel_value(kernel_id, math.sqrt(q2), kernel_alpha)  # np.sqrt: no CUDA lowering
             mw = mass[j] * w
             vw = mw / rho[j]
             s0 += vw
