@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .backends import BackendUnavailable, backend_problem, make_backend
 from .boundaries.damping import DampingZone
 from .boundaries.models import BOUNDARY_MODELS
 from .bodies import FloatingBodies, FloatingBody, FloatingBody3D
@@ -31,6 +32,8 @@ from .eos import hydrostatic_density, speed_of_sound, tait_b
 from .filters import DENSITY_FILTERS
 from .guards import Bounds, Guards
 from .integrators import INTEGRATORS, make_integrator
+from .io.casefile import case_error, value_origin
+from .io.keys import format_value
 from .kernels import support_radius
 from .memory import run_bytes
 from .neighbours import CellList
@@ -96,6 +99,52 @@ def initial_wall_density(boundary, scene, support, rho0, b, gamma, g):
     return rho
 
 
+def check_backend(case) -> None:
+    """Refuse a backend this machine cannot run (``run.backend``, or ``--backend``): a
+    :class:`~pysphysics.io.casefile.CaseError` (exit 2) naming the key and what is missing, with
+    how to install it. The cpu backend is always there (nothing is imported for it)."""
+    name = case.run.backend
+    if name == "cpu":
+        return
+    problem = backend_problem(name)
+    if problem:
+        raise case_error(case, f"run.backend = {format_value(name)}: {problem}", "run.backend")
+
+
+def make_case_backend(case):
+    """The backend the case runs on (``run.backend``): None for the cpu, whose
+    :class:`~pysphysics.backends.cpu.CpuBackend` the Simulation makes itself (no GPU package
+    imported), else the one :func:`pysphysics.backends.make_backend` makes. Raises
+    :class:`~pysphysics.io.casefile.CaseError` when this machine cannot run it."""
+    check_backend(case)
+    name = case.run.backend
+    if name == "cpu":
+        return None
+    try:
+        return make_backend(name)
+    except BackendUnavailable as e:
+        raise case_error(case, f"run.backend = {format_value(name)}: {e}", "run.backend") from None
+
+
+def backend_text(case, device: str | None = None) -> str:
+    """``cuda on <device> (from --backend cuda)``: the backend, where it came from, and the
+    precision of the pair loop (``physics.precision``, with where it came from), for
+    ``pysphysics check`` and the run's log."""
+    name, precision = case.run.backend, case.physics.precision
+
+    def note(path):
+        origin = value_origin(case, path)
+        if origin == "default":
+            return f"the default on {name}" if path == "physics.precision" else "the default"
+        if origin == "file":
+            return f"{path} in the case file"
+        return f"from {origin.source}"
+
+    where = f" on {device}" if device else ""
+    return (f"{name}{where} ({note('run.backend')}); pair loop in {precision} "
+            f"({note('physics.precision')})")
+
+
 def build(case, offset=None, end_time: float | None = None) -> Setup:
     """Generate the particles and compose the scheme the case asks for (the whole scene translated
     by ``offset`` metres when given); ``end_time`` is the run's end when it is not
@@ -103,6 +152,7 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
     Raises :class:`~pysphysics.io.casefile.CaseError` for a case refused once it is built
     (:mod:`pysphysics.plausibility`)."""
     end = case.case.end_time if end_time is None else end_time
+    backend = make_case_backend(case)  # first: a backend this machine lacks is refused at once
     dim = case.case.dimensions
     dx = case.resolution.dx
     h = smoothing_length(case)
@@ -209,9 +259,14 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
     floating = None
     if bodies:
         floating = FloatingBodies(bodies, scheme, scene.tank_lower, scene.tank_upper, 0.5 * dx)
-    sim = Simulation(particles, scheme, cells, integrator, control, rho0=fl.rho0, tait_b=b,
-                     gamma=fl.gamma, c0=c0, gravity=gravity, guards=guards, motions=motions,
-                     damping=damping, walls=walls, bodies=floating)
+    try:
+        sim = Simulation(particles, scheme, cells, integrator, control, rho0=fl.rho0, tait_b=b,
+                         gamma=fl.gamma, c0=c0, gravity=gravity, guards=guards, motions=motions,
+                         damping=damping, walls=walls, bodies=floating,
+                         **({} if backend is None else {"backend": backend}))
+    except BackendUnavailable as e:  # a choice of the case the backend does not run (its key)
+        raise case_error(case, f"run.backend = {format_value(case.run.backend)}: {e}",
+                         "run.backend") from None
 
     # At rest the acceleration is g and the sound speed c0: the first step's value.
     dt0 = control(fl.gravity, c0 * (rho_fluid.max() / fl.rho0) ** (0.5 * (fl.gamma - 1)), 0.0)
@@ -232,7 +287,12 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
         "memory_MiB": run_bytes(sim) / 2**20,
         "cells": [int(c) for c in cells.ncell],
         "pair_loop_terms": scheme.terms(),
+        "backend": case.run.backend,
+        "precision": scheme.precision,
     }
+    describe_device = getattr(backend, "describe", None)
+    if describe_device is not None:  # the device a non-cpu backend runs on
+        derived["device"] = describe_device()
     if wave:
         derived["wavemaker"] = wave
     if moving_tank is not None:
@@ -419,6 +479,7 @@ def describe(setup: Setup) -> str:
         f"guards.max_particle_steps = {setup.case.guards.max_particle_steps:.3g})",
         f"memory           {d['memory_MiB']:.1f} MiB",
         f"cell grid        {' x '.join(map(str, d['cells']))}",
+        f"backend          {backend_text(setup.case, d.get('device'))}",
         "pair loop        " + "; ".join(d["pair_loop_terms"]),
     ]
     w = d.get("wavemaker")

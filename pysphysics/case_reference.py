@@ -13,7 +13,7 @@ from __future__ import annotations
 import sys
 
 from . import plausibility
-from .io.keys import Section, format_value, iter_sections, markdown_cell
+from .io.keys import Section, find_key, format_value, iter_sections, markdown_cell
 from .io.schema import SCHEMA
 
 _INTRO = """\
@@ -50,6 +50,16 @@ Rules of the loader (`pysphysics.io.load_case`):
 """
 
 
+def _default_cell(k, root: Section) -> str:
+    """The Default cell: the value in code style, or, for a default that follows another key,
+    each choice's value (``default_from``)."""
+    if k.default_from is None:
+        return f"`{markdown_cell(format_value(k.default))}`"
+    selector, rule = k.default_from
+    return ", ".join(f"`{markdown_cell(format_value(rule(c)))}` with `{selector} = "
+                     f"{markdown_cell(format_value(c))}`" for c in find_key(selector, root).choices)
+
+
 def reference_markdown(root: Section = SCHEMA) -> str:
     """The case file reference (docs/case_reference.md), generated from the schema."""
     out = [
@@ -80,7 +90,7 @@ def reference_markdown(root: Section = SCHEMA) -> str:
                 doc = k.doc[0].upper() + k.doc[1:] if k.doc else ""
                 if k.only_3d and "3D only" not in doc:
                     doc += "; 3D only"
-                out.append(f"| `{k.name}` | {k.type_name} | {markdown_cell(k.unit)} | `{markdown_cell(format_value(k.default))}` "
+                out.append(f"| `{k.name}` | {k.type_name} | {markdown_cell(k.unit)} | {_default_cell(k, root)} "
                            f"| {markdown_cell(allowed) or 'any'} | {markdown_cell(doc)} |")
             out.append("")
             for k in sec.keys.values():

@@ -35,6 +35,12 @@ def _parser() -> argparse.ArgumentParser:
     common.add_argument("case", help="case file (TOML), e.g. cases/dambreak_2d.toml")
     common.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override a case key, e.g. --set resolution.dx=0.01 (repeatable)")
+    from .backends import BACKENDS
+
+    common.add_argument("--backend", metavar="{" + ",".join(BACKENDS.names) + "}",
+                        help="where the steps run, overriding the case's run.backend (default: "
+                        f"the case's, else {BACKENDS.default}); physics.precision follows it "
+                        "unless the case sets it")
     r = sub.add_parser("run", parents=[common], help="run a case")
     r.add_argument("--end-time", type=float, help="stop at this simulated time (s)")
     r.add_argument("--out", help="run directory (default: output.directory or runs/<name>)")
@@ -75,10 +81,20 @@ def _plot(args) -> int:
     return EXIT_OK
 
 
+def _overrides(args) -> list:
+    """The case overrides of the command line: the ``--set``'s, then ``--backend`` (which names
+    itself in messages; the loader checks its value like any key's)."""
+    from .io.casefile import Override
+
+    extra = [] if args.backend is None else [Override.from_option("--backend", "run.backend",
+                                                                  args.backend)]
+    return list(args.overrides) + extra
+
+
 def _load(args):
     from .io.casefile import load_case
 
-    case = load_case(args.case, args.overrides)
+    case = load_case(args.case, _overrides(args))
     for w in case.warnings:
         print(f"warning: {w}", file=sys.stderr)
     return case
@@ -115,7 +131,8 @@ def main(argv=None) -> int:
 
         try:
             derived = describe(build(case))
-        except CaseError as e:  # refused once the scene is built (run length, gauges, dt)
+        except CaseError as e:  # refused by the build: a backend this machine lacks; once the
+            # scene is built, the run length, gauges, dt
             print(f"error: {e}", file=sys.stderr)
             return EXIT_BAD_INPUT
         print(case.to_toml())
@@ -133,6 +150,8 @@ def restart_command(args, run_dir) -> str:
     words = ["pysphysics", "run", args.case]
     for o in args.overrides:
         words += ["--set", o]
+    if args.backend is not None:
+        words += ["--backend", args.backend]
     words += ["--restart", str(run_dir)]
     if args.end_time is not None:
         words += ["--end-time", repr(args.end_time)]

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .assemble import build, describe
+from .assemble import build, check_backend, describe
 from .guards import GuardFailure
 from .io.checkpoint import CheckpointError, check_same_case, read_checkpoint
 from .io.files import atomic_write_text
@@ -57,13 +57,17 @@ class RunSummary:
     # "step", and for a failed write "file", "error", "errno"); the last checkpoint's time.
     failure: dict | None = None
     checkpoint_time: float | None = None
+    #: where the steps ran (``run.backend``) and the pair loop's precision (``physics.precision``);
+    #: the device of a non-cpu backend is ``derived.device`` of ``summary.json``
+    backend: str = "cpu"
+    precision: str = "float64"
 
     def text(self) -> str:
         dropped = f"; {self.dropped} escaped particles dropped" if self.dropped else ""
         return (f"{self.outcome}: {self.particles} particles, {self.steps} steps to t = {self.simulated_time:.4g} s "
                 f"in {self.wall_time:.1f} s wall ({self.startup_time:.1f} s compile/start-up); "
-                f"{self.particle_steps_per_second / 1e6:.2f} M particle-steps/s after start-up; "
-                f"output in {self.run_dir}{dropped}")
+                f"{self.particle_steps_per_second / 1e6:.2f} M particle-steps/s after start-up "
+                f"({self.backend}, pair loop in {self.precision}); output in {self.run_dir}{dropped}")
 
 
 class OutputFailure(Exception):
@@ -129,6 +133,9 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
 
         threads = parallel.default_threads(world, threads)
     threads = set_threads(threads)
+    if world is not None:
+        parallel.check_backend(case, world)  # before the build: the cpu's only, so far
+    check_backend(case)  # a backend this machine lacks: refused before the run announces itself
     end = case.case.end_time if end_time is None else end_time
     if restart is not None:
         run_dir = Path(restart)
@@ -281,7 +288,8 @@ def run_case(case, out=None, threads=None, observers=(), end_time=None, restart=
             dropped = int(world.sum(np.array([dropped]))[0])
         summary = RunSummary(run_dir, n_particles, sim.step_count, sim.time, wall,
                              clock.startup if clock else 0.0, clock.rate(sim) if clock else 0.0,
-                             outside, outcome, dropped, failure, checkpoints.last_time)
+                             outside, outcome, dropped, failure, checkpoints.last_time,
+                             backend=case.run.backend, precision=case.physics.precision)
         timings = {k: round(v, 4) for k, v in sim.timings.items()}
         environment = environment_info(threads)
         if backend is not None:

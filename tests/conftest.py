@@ -1,4 +1,11 @@
+import os
 from pathlib import Path
+
+# The CUDA backend's tests run its kernels in numba's CUDA simulator (on the CPU, no device
+# needed), for every test of the session and the runs they start: set before numba.cuda is first
+# imported, which reads it once. PYSPHYSICS_TEST_DEVICE=1 runs them on a real GPU instead.
+if os.environ.get("PYSPHYSICS_TEST_DEVICE", "0") == "0":
+    os.environ["NUMBA_ENABLE_CUDASIM"] = "1"
 
 import pytest
 

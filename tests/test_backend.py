@@ -87,7 +87,7 @@ CONFIGS = {"symplectic": [], "leapfrog": ["time.integrator=leapfrog"],
 def test_the_default_backend_is_the_cpu(repo):
     sim = simulation(repo)
     assert type(sim.backend) is CpuBackend
-    assert BACKENDS.names == ("cpu",) and BACKENDS.default == "cpu"
+    assert BACKENDS.names == ("cpu", "cuda") and BACKENDS.default == "cpu"
     assert backend_class("cpu") is CpuBackend and type(make_backend()) is CpuBackend
     assert isinstance(CpuBackend.integrate, IntegrationKernels)
 

@@ -189,11 +189,31 @@ class Backend(ABC):
         the host)."""
 
 
+class BackendUnavailable(RuntimeError):
+    """A backend this machine cannot run; the message says what is missing and how to get it."""
+
+
 BACKENDS = Registry("run.backend", "where the step loop runs: the implementation of the "
                     "operations of a step", "cpu", [
     Method("cpu", "numba on the host's cores (the solver's own kernels)",
-           data={"class": "pysphysics.backends.cpu:CpuBackend"}),
+           data={"class": "pysphysics.backends.cpu:CpuBackend", "precision": "float64"}),
+    Method("cuda", "an NVIDIA GPU through numba-cuda (pip install \".[cuda]\"): the same term "
+           "functions compiled for the device, the state on the device between outputs",
+           data={"class": "pysphysics.backends.cuda:CudaBackend", "precision": "float32"}),
 ])
+
+
+def default_precision(name: str = "cpu") -> str:
+    """The pair loop's precision (``physics.precision``) a case on backend ``name`` gets when it
+    does not choose one: float64 on the CPU, float32 on a GPU (whose float32 rate is twice or more
+    its float64 rate)."""
+    return BACKENDS[name].data["precision"]
+
+
+def backend_problem(name: str = "cpu") -> str | None:
+    """Why backend ``name`` cannot run on this machine (what is missing, how to install it), or
+    None when it can. Imports the backend's module only (a CPU run imports no GPU package)."""
+    return getattr(backend_class(name), "problem", lambda: None)()
 
 
 def backend_class(name: str = "cpu") -> type:
@@ -203,5 +223,9 @@ def backend_class(name: str = "cpu") -> type:
 
 
 def make_backend(name: str = "cpu", **parameters) -> Backend:
-    """The backend ``name`` of :data:`BACKENDS` with its parameters."""
+    """The backend ``name`` of :data:`BACKENDS` with its parameters; raises
+    :class:`BackendUnavailable` when this machine cannot run it (:func:`backend_problem`)."""
+    problem = backend_problem(name)
+    if problem:
+        raise BackendUnavailable(problem)
     return backend_class(name)(**parameters)

@@ -29,7 +29,7 @@ from .keys import Key, RuleViolation, Section, TypeMismatch, describe_value, for
 from .schema import SCHEMA
 
 __all__ = ["CaseError", "Case", "Node", "Override", "load_case", "parse_override", "value_ref",
-           "case_error"]
+           "value_origin", "case_error"]
 
 
 class CaseError(ValueError):
@@ -81,14 +81,24 @@ def _depth_exceeds(value: Any, limit: int = MAX_DEPTH) -> bool:
 @dataclass(frozen=True)
 class Override:
     """One ``--set KEY=VALUE``.  ``value`` is VALUE read as TOML (or the raw
-    text when that fails); ``text`` is VALUE as typed."""
+    text when that fails); ``text`` is VALUE as typed. ``option``: the command-line option that
+    sets the key instead of ``--set`` (``--backend`` for ``run.backend``), named in messages."""
 
     key: str
     value: Any
     text: str
+    option: str | None = None
+
+    @classmethod
+    def from_option(cls, option: str, key: str, text: str) -> "Override":
+        """The override that a command-line option (``--backend cuda``) makes of the case key
+        ``key``: validated like ``--set``, its messages name the option."""
+        return cls(key, text, text, option)
 
     @property
     def source(self) -> str:
+        if self.option is not None:
+            return _one_line(f"{self.option} {self.text}")
         return _one_line(f"--set {self.key}={self.text}")
 
     def __str__(self) -> str:
@@ -573,12 +583,8 @@ class _Values:
         k = _schema.find_key(path)
         unit = f" {k.unit}" if k is not None and k.unit != "-" else ""
         origin = self._ctx.origins.get(path, _DEFAULT)
-        note = ""
-        if origin == _DEFAULT:
-            note = " (the default)"
-        elif isinstance(origin, Override):
-            note = f" (from {origin.source})"
-        return f"{path} = {format_value(self._values[path])}{unit}{note}"
+        return (f"{path} = {format_value(self._values[path])}{unit}"
+                f"{_origin_note(k, origin, self._values.__getitem__)}")
 
     def fail(self, message: str, *keys: str) -> None:
         raise RuleViolation(message, keys)
@@ -605,6 +611,9 @@ def _build(raw: Any, source: Path | None, overrides: list[Override]) -> Case:
 
     values = {k.path: k.default for k in _schema.iter_keys()}
     values.update(given)
+    for k in _schema.iter_keys():  # defaults that follow another key (physics.precision)
+        if k.default_from is not None and k.path not in given:
+            values[k.path] = k.default_for(values)
 
     # which tables apply (parents come before children in iter_sections)
     active: dict[str, bool] = {}
@@ -700,18 +709,34 @@ def _origin(case: Case, path: str) -> Any:
     return _FILE
 
 
+def value_origin(case: Case, path: str) -> Any:
+    """Where the value of key ``path`` of a loaded case came from: ``"default"`` (the case does
+    not set it: the schema's default, or the one its ``default_from`` key gives), ``"file"`` (the
+    case file) or the :class:`Override` that set it last (``--set``, ``--backend``)."""
+    return _origin(case, path)
+
+
+def _origin_note(k: Key | None, origin: Any, value_of) -> str:
+    """`` (the default)``, `` (the default with run.backend = "cuda")``, `` (from --set ...)``
+    or ``""`` (the case file) for a key whose value came from ``origin``; ``value_of(path)``
+    reads the case's values."""
+    if origin == _DEFAULT:
+        if k is not None and k.default_from is not None:
+            selector = k.default_from[0]
+            return f" (the default with {selector} = {format_value(value_of(selector))})"
+        return " (the default)"
+    if isinstance(origin, Override):
+        return f" (from {origin.source})"
+    return ""
+
+
 def value_ref(case: Case, path: str) -> str:
     """``'resolution.dx = 0.02 m (the default)'``: a key of a loaded case, its value, its unit and
     where it came from, as the loader's own messages write it."""
     k = _schema.find_key(path)
     unit = f" {k.unit}" if k is not None and k.unit != "-" else ""
-    origin = _origin(case, path)
-    note = ""
-    if origin == _DEFAULT:
-        note = " (the default)"
-    elif isinstance(origin, Override):
-        note = f" (from {origin.source})"
-    return f"{path} = {format_value(case.get(path))}{unit}{note}"
+    return (f"{path} = {format_value(case.get(path))}{unit}"
+            f"{_origin_note(k, _origin(case, path), case.get)}")
 
 
 def case_error(case: Case, message: str, *keys: str) -> CaseError:

@@ -127,10 +127,13 @@ def read_checkpoint(run_dir):
     return arrays, meta
 
 
-# Keys whose change does not invalidate a checkpoint: when to stop and what to write.
+# Keys whose change does not invalidate a checkpoint: when to stop, what to write, and where the
+# steps are computed (the state is the host's; a run on another backend goes on from it, and a
+# checkpoint written before run.backend existed is one of the cpu). physics.precision is not free:
+# a backend whose default precision differs needs it given as the checkpoint's.
 RESTART_FREE_KEYS = {("case", "end_time"), ("output", "interval"), ("output", "directory"),
                      ("output", "checkpoint_every"), ("case", "name"),
-                     ("guards", "max_particle_steps")}
+                     ("guards", "max_particle_steps"), ("run", "backend")}
 
 
 def _physics_of(case_dict):
@@ -154,4 +157,5 @@ def check_same_case(case_dict: dict, saved_case: dict, run_dir) -> None:
     if changed:
         raise CheckpointError(
             f"the case differs from the one that wrote the checkpoint in {run_dir} in "
-            f"{', '.join(changed)}: only case.end_time and the output keys may change on a restart")
+            f"{', '.join(changed)}: only case.end_time, the output keys and run.backend may "
+            "change on a restart")

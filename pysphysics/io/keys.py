@@ -143,7 +143,19 @@ class Key:
     #: (low, high) physically plausible range, inclusive, either end None: tighter than the hard
     #: bounds above (which say what the arithmetic needs); the ranges are declared before SCHEMA
     plausible: tuple[float | None, float | None] | None = None
+    #: a default that follows another key: ``(that key's dotted path, function of its value)``;
+    #: ``default`` is then the default when that key keeps its own (see :meth:`default_for`)
+    default_from: tuple[str, Callable[[Any], Any]] | None = None
     path: str = ""  # full dotted path, set when the schema is assembled
+
+    # ------------------------------------------------------------- default
+    def default_for(self, values: dict[str, Any]) -> Any:
+        """The default of this key in a case whose values (dotted path -> value) are ``values``:
+        ``default``, or what ``default_from`` makes of the value of the key it follows."""
+        if self.default_from is None:
+            return self.default
+        selector, rule = self.default_from
+        return rule(values[selector])
 
     # ---------------------------------------------------------------- type
     @property
@@ -298,13 +310,17 @@ class Key:
 def key(name: str, type_: Any, default: Any, unit: str | None = None, doc: str = "",
         **constraints) -> Key:
     """Declare a key.  ``constraints``: choices, gt, ge, lt, le, pattern,
-    pattern_doc, only_3d, plausible.
+    pattern_doc, only_3d, plausible, default_from.
 
     ``gt/ge/lt/le`` are the hard bounds, what the arithmetic needs (a density > 0);
     ``plausible=(low, high)`` (either may be None) the physically plausible range inside them,
     for the water-like free-surface flows the solver is made for (a density of 1 to 1e5 kg/m^3).
     The loader refuses a value outside either, with its own message; both appear in the
     reference documentation.
+
+    ``default_from=("run.backend", rule)``: when the case does not set the key, its value is
+    ``rule(value of run.backend)`` (a choice-key selector; ``default`` must be what ``rule`` gives
+    for the selector's own default). A value the case gives always wins.
 
     A number key (float or array of floats) must state its unit, "-" when it is dimensionless: a
     missing unit is a declaration error, so no physical quantity reaches the reference unitless.
@@ -322,11 +338,12 @@ def key(name: str, type_: Any, default: Any, unit: str | None = None, doc: str =
     return Key(name, type_, default, unit, doc, choices=choices, **constraints)
 
 
-def method_key(registry: Registry) -> Key:
+def method_key(registry: Registry, **constraints) -> Key:
     """The key that selects a method of ``registry`` (``physics.kernel``): its name is the last part
-    of the registry's key, its choices the registry's methods with their summaries."""
+    of the registry's key, its choices the registry's methods with their summaries
+    (``constraints``: more of :func:`key`'s, e.g. ``default_from``)."""
     return key(registry.key.rsplit(".", 1)[-1], str, registry.default, doc=registry.doc,
-               choices=registry.choices())
+               choices=registry.choices(), **constraints)
 
 
 def method_tables(registry: Registry) -> list[Section]:
@@ -446,11 +463,35 @@ def assemble(root: Section) -> Section:
                 raise ValueError(f"schema: default of {k.path} is outside its plausible range")
             if k.plausible is not None and (len(k.plausible) != 2 or k.plausible == (None, None)):
                 raise ValueError(f"schema: plausible of {k.path} must be (low, high), one may be None")
+            if k.default_from is not None:
+                _check_default_from(k, root)
         if sec.when is not None:
             sel = find_key(sec.when[0], root)
             if sel is None or sel.choices is None or sec.when[1] not in sel.choices:
                 raise ValueError(f"schema: [{sec.path}] when={sec.when!r} is not a choice of a key")
     return root
+
+
+def _check_default_from(k: Key, root: Section) -> None:
+    """A key whose default follows another: that key is a choice key with a fixed default, and
+    every one of its choices gives this key a valid default (its own for the selector's)."""
+    selector, rule = k.default_from
+    sel = find_key(selector, root)
+    if sel is None or sel.choices is None or sel.default_from is not None:
+        raise ValueError(f"schema: default_from of {k.path} names {selector!r}, which is not a "
+                         f"choice key with a fixed default")
+    if rule(sel.default) != k.default:
+        raise ValueError(f"schema: the default of {k.path} is not what default_from gives for "
+                         f"{selector} = {format_value(sel.default)}")
+    for choice in sel.choices:
+        value = rule(choice)
+        try:
+            ok = k.coerce(value) == value and k.violation(value) is None
+        except TypeMismatch:
+            ok = False
+        if not ok:
+            raise ValueError(f"schema: default_from of {k.path} gives {value!r} for {selector} = "
+                             f"{format_value(choice)}, not a valid value")
 
 
 def markdown_cell(text: str) -> str:

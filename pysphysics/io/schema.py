@@ -26,6 +26,7 @@ from __future__ import annotations
 from typing import Iterator
 
 from . import keys as _keys
+from ..backends import BACKENDS, default_precision
 from ..boundaries.models import BOUNDARY_MODELS
 from ..boundaries.wavemakers import PADDLES
 from ..filters import DENSITY_FILTERS
@@ -250,7 +251,7 @@ SCHEMA = section(
         method_key(KERNELS),
         method_key(VISCOSITIES),
         *method_tables(VISCOSITIES),
-        method_key(PRECISIONS),
+        method_key(PRECISIONS, default_from=(BACKENDS.key, default_precision)),
         method_key(DENSITY_FILTERS),
         *method_tables(DENSITY_FILTERS),
         method_key(DENSITY_DIFFUSIONS),
@@ -337,6 +338,11 @@ SCHEMA = section(
             "(the estimate pysphysics check prints). The default, 1e11, is about 28 h at 1e6 "
             "particle-steps/s (2 cores, docs/performance.md); raise it deliberately for a longer run",
             gt=0.0),
+    ),
+    section(
+        "run", "Where the run is computed (pysphysics run and check: --backend overrides "
+        "run.backend). physics.precision, when the case does not set it, follows the backend.",
+        method_key(BACKENDS),
     ),
 )
 

@@ -35,6 +35,18 @@ def check_case(setup, world) -> None:
                                 "run the case without mpiexec")
 
 
+def check_backend(case, world) -> None:
+    """Refuse, naming the key, a backend other than the cpu's before anything is built: the
+    distributed backend (:mod:`.distributed`) wraps the cpu backend only so far."""
+    if case.run.backend != "cpu":
+        from ..io.casefile import value_ref
+
+        raise ParallelCaseError(f"{value_ref(case, 'run.backend')}: a run on several MPI ranks "
+                                f"runs on the cpu backend only so far (this run has {world.size} "
+                                "MPI ranks); run the case without mpiexec, or on the cpu with "
+                                "--backend cpu")
+
+
 def default_threads(world, threads):
     """Threads per rank: the node's cores shared by its ranks, unless ``--threads`` says."""
     if threads is not None:
