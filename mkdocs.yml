@@ -27,6 +27,7 @@ nav:
       - ParaView: paraview.md
       - Reliability: reliability.md
       - Several processes and machines (MPI): parallel.md
+      - NVIDIA GPUs (the cuda backend): gpu.md
   - Validation: validation.md
   - Performance: performance.md
   - Theory:

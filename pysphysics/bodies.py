@@ -398,6 +398,7 @@ class FloatingBodies:
         its walls): else a :class:`~pysphysics.guards.GuardFailure` naming the body."""
         from .guards import EXIT_PARTICLES_LOST, GuardFailure
 
+        sim.to_host()  # a device backend's state after the step (nothing to do on the CPU)
         p = sim.particles
         ids = p.extras[MOTION_ID]
         lo, hi, tol = self.tank_lower, self.tank_upper, self.tolerance

@@ -21,7 +21,10 @@ LEVELS = {
         # a run spread over MPI ranks: what the runner does differently
         "parallel.run"],
     3: ["io"],
-    2: ["boundaries", "cases"],
+    2: ["boundaries", "cases",
+        # the GPU backend compiles the boundary passes' per-particle functions (mDBC, damping,
+        # the motions) for the device, so it sits beside them, above the seam it implements
+        "backends.cuda", "backends.cuda_kernels", "backends.cuda_sort"],
     1: ["solver", "integrators", "scheme", "filters", "sps", "guards", "backends", "bodies",
         # the backend over one slab: wraps a backend from outside
         "parallel.distributed"],
