@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import literally, njit, prange
 
-from .jit import PARALLEL, Specialised
+from .jit import INLINE, PARALLEL, Specialised
 from .kernels import kernel_gradient
 from .neighbours import cell_coords, row_range
 from .particles import MOTION_ID
@@ -50,6 +50,57 @@ from .terms import (ARTIFICIAL_VISCOSITY, LAMINAR_VISCOSITY, artificial_viscosit
 
 #: the degrees of freedom of a 2D body: x, z (translations) and r (rotation about y)
 DEGREES = "xzr"
+
+
+@njit(**INLINE)
+def body_particle_force(kernel_id, viscosity_id, dim, k, pos, vel, rho, mass, p_over_rho2, sound,
+                        cell, ncell, reach, fluid_start, h, kernel_alpha, eta2, half_alpha,
+                        half_beta, nu0):
+    """The fluid's force ``(fx, fy, fz)`` on body particle ``k`` (:func:`body_fluid_forces`), for
+    every backend (the CUDA backend's kernel calls it per body particle)."""
+    nrows = (2 * reach + 1) ** (dim - 1)
+    inv_h = 1.0 / h
+    two_h = 2.0 * h
+    cc = cell_coords(cell[k], ncell, dim)
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    for row in range(nrows):
+        i0, i1 = row_range(cc, row, ncell, dim, fluid_start, reach)
+        for i in range(i0, i1):
+            # r_ik = x_i - x_k, v_ik = v_i - v_k: the pair as fluid particle i sees it
+            rx = pos[0, i] - pos[0, k]
+            rz = pos[dim - 1, i] - pos[dim - 1, k]
+            dvx = vel[0, i] - vel[0, k]
+            dvz = vel[dim - 1, i] - vel[dim - 1, k]
+            r2 = rx * rx + rz * rz
+            vdotr = dvx * rx + dvz * rz
+            ry = 0.0
+            dvy = 0.0
+            if dim == 3:
+                ry = pos[1, i] - pos[1, k]
+                dvy = vel[1, i] - vel[1, k]
+                r2 += ry * ry
+                vdotr += dvy * ry
+            f = kernel_gradient(kernel_id, math.sqrt(r2) * inv_h, kernel_alpha, h)
+            inv_r2e, inv_rho_sum, inv_both = pair_reciprocals(r2 + eta2, rho[i] + rho[k])
+            coef = pressure_term(p_over_rho2[i], p_over_rho2[k])
+            if viscosity_id == ARTIFICIAL_VISCOSITY:
+                coef += artificial_viscosity(vdotr * inv_r2e, inv_rho_sum, two_h, sound[i],
+                                             sound[k], half_alpha, half_beta)
+            # m_i dv_i/dt = -m_i m_k f coef r_ik; the body gets its opposite
+            s = mass[i] * mass[k] * f * coef
+            fx += s * rx
+            fz += s * rz
+            if dim == 3:
+                fy += s * ry
+            if viscosity_id == LAMINAR_VISCOSITY:
+                lam = mass[k] * laminar_viscosity(mass[i] * f, r2, inv_both, nu0)
+                fx -= lam * dvx
+                fz -= lam * dvz
+                if dim == 3:
+                    fy -= lam * dvy
+    return fx, fy, fz
 
 
 @njit(**PARALLEL)
@@ -63,50 +114,11 @@ def body_fluid_forces(kernel_id, viscosity_id, dim, body, pos, vel, rho, mass, p
     kernel_id = literally(kernel_id)
     viscosity_id = literally(viscosity_id)
     dim = literally(dim)
-    nrows = (2 * reach + 1) ** (dim - 1)
-    inv_h = 1.0 / h
-    two_h = 2.0 * h
     for b in prange(body.size):
-        k = body[b]
-        cc = cell_coords(cell[k], ncell, dim)
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        for row in range(nrows):
-            i0, i1 = row_range(cc, row, ncell, dim, fluid_start, reach)
-            for i in range(i0, i1):
-                # r_ik = x_i - x_k, v_ik = v_i - v_k: the pair as fluid particle i sees it
-                rx = pos[0, i] - pos[0, k]
-                rz = pos[dim - 1, i] - pos[dim - 1, k]
-                dvx = vel[0, i] - vel[0, k]
-                dvz = vel[dim - 1, i] - vel[dim - 1, k]
-                r2 = rx * rx + rz * rz
-                vdotr = dvx * rx + dvz * rz
-                ry = 0.0
-                dvy = 0.0
-                if dim == 3:
-                    ry = pos[1, i] - pos[1, k]
-                    dvy = vel[1, i] - vel[1, k]
-                    r2 += ry * ry
-                    vdotr += dvy * ry
-                f = kernel_gradient(kernel_id, math.sqrt(r2) * inv_h, kernel_alpha, h)
-                inv_r2e, inv_rho_sum, inv_both = pair_reciprocals(r2 + eta2, rho[i] + rho[k])
-                coef = pressure_term(p_over_rho2[i], p_over_rho2[k])
-                if viscosity_id == ARTIFICIAL_VISCOSITY:
-                    coef += artificial_viscosity(vdotr * inv_r2e, inv_rho_sum, two_h, sound[i],
-                                                 sound[k], half_alpha, half_beta)
-                # m_i dv_i/dt = -m_i m_k f coef r_ik; the body gets its opposite
-                s = mass[i] * mass[k] * f * coef
-                fx += s * rx
-                fz += s * rz
-                if dim == 3:
-                    fy += s * ry
-                if viscosity_id == LAMINAR_VISCOSITY:
-                    lam = mass[k] * laminar_viscosity(mass[i] * f, r2, inv_both, nu0)
-                    fx -= lam * dvx
-                    fz -= lam * dvz
-                    if dim == 3:
-                        fy -= lam * dvy
+        fx, fy, fz = body_particle_force(kernel_id, viscosity_id, dim, body[b], pos, vel, rho,
+                                         mass, p_over_rho2, sound, cell, ncell, reach,
+                                         fluid_start, h, kernel_alpha, eta2, half_alpha,
+                                         half_beta, nu0)
         force[0, b] = fx
         force[dim - 1, b] = fz
         if dim == 3:
@@ -374,18 +386,25 @@ class FloatingBodies:
         for b in self.bodies:
             b.begin_step(t)
 
+    @property
+    def force_constants(self) -> tuple:
+        """``(h, kernel_alpha, eta^2, alpha/2, beta/2, nu0)`` of :func:`body_particle_force`
+        (the artificial viscosity's as the pair loop has it for fluid-wall pairs)."""
+        sc = self.scheme
+        return (float(sc.h), float(sc.kernel_alpha), 0.01 * sc.h * sc.h, self._half_alpha,
+                self._half_beta, float(sc.nu))
+
     def update_loads(self, sim) -> None:
-        """Sum the fluid's force and torque on each body from the present state."""
-        p, cells, sc = sim.particles, sim.cells, self.scheme
+        """Sum the fluid's force and torque on each body from the present state (on the host:
+        the CPU backend's ``body_loads``)."""
+        p, cells = sim.particles, sim.cells
         ids = p.extras[MOTION_ID]
         grid = cells.grid()
         for b in self.bodies:
             idx = np.flatnonzero(ids == b.motion_id)
             force = np.zeros((p.dim, idx.size))
             self._pass(idx, p.pos, p.vel, p.rho, p.mass, sim.p_over_rho2, sim.sound, grid.cell,
-                       grid.ncell, grid.reach, grid.fluid_start, float(sc.h),
-                       float(sc.kernel_alpha), 0.01 * sc.h * sc.h, self._half_alpha,
-                       self._half_beta, float(sc.nu), force)
+                       grid.ncell, grid.reach, grid.fluid_start, *self.force_constants, force)
             arm = p.pos[:, idx] - b.position[:, None]
             if p.dim == 2:  # about y: r_z F_x - r_x F_z
                 torque = float(np.sum(arm[-1] * force[0] - arm[0] * force[-1]))
@@ -398,7 +417,7 @@ class FloatingBodies:
         its walls): else a :class:`~pysphysics.guards.GuardFailure` naming the body."""
         from .guards import EXIT_PARTICLES_LOST, GuardFailure
 
-        sim.to_host()  # a device backend's state after the step (nothing to do on the CPU)
+        sim.to_host(("pos", f"extra_{MOTION_ID}"))  # a device backend's (CPU: nothing to do)
         p = sim.particles
         ids = p.extras[MOTION_ID]
         lo, hi, tol = self.tank_lower, self.tank_upper, self.tolerance

@@ -123,10 +123,11 @@ class Simulation:
         self.backend.sort(self, boundary=True)
         self.update_pressure()
 
-    def to_host(self):
+    def to_host(self, names=None):
         """Make the host arrays (``particles``, the rates, ``last_good``) current: call before
-        reading them between steps (see :mod:`pysphysics.backends`); nothing to do on the CPU."""
-        self.backend.to_host(self)
+        reading them between steps (see :mod:`pysphysics.backends`); nothing to do on the CPU.
+        ``names``: only those arrays of ``particles.state_arrays()``."""
+        self.backend.to_host(self, names)
 
     # --- pieces the integrators call -------------------------------------------------------------
     def sort(self):
@@ -163,8 +164,7 @@ class Simulation:
         self.timings["pair_loop"] += t2 - t1
         self.timings["rates"] += t2 - t0
         if self.bodies is not None:  # the fluid's force on each body, for its motion
-            self.backend.to_host(self)
-            self.bodies.update_loads(self)
+            self.backend.body_loads(self)
             self.timings["boundaries"] += _time.perf_counter() - t2
 
     def choose_dt(self) -> float:

@@ -26,6 +26,7 @@ from pysphysics.backends import (
     make_backend,
 )
 from pysphysics.backends.cpu import CpuBackend
+from pysphysics.bodies import FloatingBodies
 from pysphysics.boundaries.damping import DampingZone
 from pysphysics.boundaries.mdbc import ModifiedDynamicBoundary
 from pysphysics.boundaries.motion import MovingBoundaries
@@ -34,6 +35,8 @@ from pysphysics.neighbours import CellList
 from pysphysics.scheme import Scheme
 
 DAMBREAK = ("dambreak_2d.toml", ["resolution.dx=0.05"])
+#: a floating box (its loads summed after each rate evaluation, the body checked after each step)
+FLOATING = ("floating_box_2d.toml", ["resolution.dx=0.05"])
 #: a moving paddle, and a damping zone at the far end
 WAVETANK = ("wavetank_piston.toml", ["resolution.dx=0.05", "wavetank.damping_length=1.5"])
 
@@ -165,7 +168,8 @@ class Recording(CpuBackend):
 
 #: the methods that do work on the particles, allowed only inside a backend operation
 WORKERS = [(CellList, "sort"), (Scheme, "rates"), (Scheme, "filter_density"),
-           (ModifiedDynamicBoundary, "apply"), (MovingBoundaries, "apply"), (DampingZone, "apply")]
+           (ModifiedDynamicBoundary, "apply"), (MovingBoundaries, "apply"), (DampingZone, "apply"),
+           (FloatingBodies, "update_loads")]
 #: the modules of the step loop, whose numba kernels only the backend may call
 LOOP_MODULES = [solver, integrators, guards, eos, reductions]
 
@@ -206,18 +210,21 @@ def seam(monkeypatch):
     return install
 
 
-def one_step(integrator_step, walls=False, motions=False, damping=False):
+def one_step(integrator_step, walls=False, motions=False, damping=False, bodies=False):
     """The operations of one ``advance``: its snapshot, the integrator's step (each rate
-    evaluation: the wall model, the equation of state, the pair loop), the damping zone, the
-    filter and the guards."""
-    rates = (["apply_walls"] if walls else []) + ["update_pressure", "pair_rates"]
+    evaluation: the wall model, the equation of state, the pair loop, the bodies' loads), the
+    damping zone, the filter and the guards (the bodies' check reads their particles' positions
+    on the host)."""
+    rates = ((["apply_walls"] if walls else []) + ["update_pressure", "pair_rates"]
+             + (["body_loads"] if bodies else []))
     out = ["snapshot"]
     for op in integrator_step:
         if op == "rates":
             out += rates
         elif op != "apply_motions" or motions:
             out.append(op)
-    return out + (["apply_damping"] if damping else []) + ["filter_density", "classify"]
+    return (out + (["apply_damping"] if damping else []) + ["filter_density", "classify"]
+            + (["to_host"] if bodies else []))
 
 
 SYMPLECTIC = ["sort", "rates", "step_maxima", "integrate.symplectic_predictor", "apply_motions",
@@ -246,6 +253,8 @@ STEPS = {
                         {"motions": True, "damping": True}),
     "filter shepard": (DAMBREAK, ["physics.density_filter=shepard", "physics.shepard.every=1"],
                        SYMPLECTIC, SYMPLECTIC, {}),
+    "floating body": (FLOATING, [], SYMPLECTIC, SYMPLECTIC,
+                      {"walls": True, "motions": True, "bodies": True}),
 }
 
 

@@ -1,22 +1,24 @@
 """The CUDA backend (pysphysics.backends.cuda) against the CPU backend, in numba's CUDA simulator.
 
-tests/conftest.py sets ``NUMBA_ENABLE_CUDASIM=1``: the kernels run on the CPU as Python, one
-thread per GPU thread, calling the same ``@njit`` functions as the CPU kernels (compiled for the
-CPU there). The simulator is about 1e5 times slower than the CPU backend, so the cases are tiny
-(a 1 m tank at dx = 0.1 m: ~150 particles in 2D, ~500 in 3D) and run a few steps.
+tests/conftest.py sets ``NUMBA_ENABLE_CUDASIM=1``: the kernels run on the CPU as Python (8
+simulated threads striding over the particles, ``cuda_kernels.MAX_BLOCKS``), calling the same
+``@njit`` functions as the CPU kernels (compiled for the CPU there). Python per particle and
+pair is slow, so the cases are tiny (a 1 m tank at dx = 0.1 m: ~150 particles in 2D, a few
+hundred in 3D and in the 2 m wave flumes) and run a few steps.
 
 What the comparisons may differ by, and why:
 
 - float64: the simulator evaluates each kernel in IEEE double, one operation at a time; the CPU
   kernels are compiled with fastmath (the vectoriser reorders sums). Both round each operation in
-  double, so after a few steps they agree to ~1e-13 of each array's scale (measured: 1e-16 to
-  6e-15 after 3 steps of the 2D dam break); the tolerance is 1e-10 of the scale.
+  double, so after a few steps they agree to round-off (measured after 3 steps: 2e-14 to 1e-13 of
+  each array's scale on the dam breaks, up to 9e-13 with moving walls, whose affine maps round
+  otherwise than the CPU's motion laws); the tolerance is 1e-10 of the scale.
 - float32 (the GPU's default precision): both evaluate the pair loop in float32 and sum ~30
-  neighbours per particle, in different orders; each sum's rounding is ~30 x 6e-8 of its
-  largest terms, and the pressure terms (~c0^2/h) are hundreds of times the acceleration that
-  remains after they cancel. The tolerance is 1e-3 of each rate's scale; it is also checked to
-  be well below what float32 itself changes against float64 (the precision's own error), so the
-  comparison would see a kernel that rounds worse than the CPU's float32 loop does.
+  neighbours per particle, in different orders. Measured at the start of the 2D dam break: the
+  device's acceleration differs from the CPU's float32 loop by 2e-7 of its scale (float32
+  round-off; float32 itself differs from float64 by 1e-7 there), its density rate by 2e-4 (the
+  precision's own error: 1e-3). The test asks for each rate to be within 1e-6 of its scale (the
+  round-off of a float32 sum) or within half the precision's own error, and never above 1e-3.
 
 Compiled-for-the-device checks (the kernels lower to PTX for an H100) are in
 tests/test_cuda_ptx.py.

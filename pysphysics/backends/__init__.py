@@ -117,9 +117,11 @@ class Backend(ABC):
         per-particle arrays, the cell list's). CPU: nothing to do."""
 
     @abstractmethod
-    def to_host(self, sim) -> None:
+    def to_host(self, sim, names=None) -> None:
         """Make the host arrays current: the particles' (and extras), ``sim.acc, drho, pressure,
-        p_over_rho2, sound, visc_max`` and ``sim.last_good``. CPU: nothing to do."""
+        p_over_rho2, sound, visc_max`` and ``sim.last_good``; with ``names``, only those arrays
+        of ``sim.particles.state_arrays()`` (what a check after each step reads). CPU: nothing to
+        do."""
 
     @abstractmethod
     def copy(self, dst, src) -> None:
@@ -156,6 +158,14 @@ class Backend(ABC):
         mass, n_fluid``, ``sim.p_over_rho2, sound, gravity`` and the cell list; writes
         ``sim.drho`` (all), ``sim.acc`` (fluid, gravity included) and ``sim.visc_max``; 0 for
         the particles flagged in ``sim.passive`` (uint8 per particle; None: none flagged)."""
+
+    @abstractmethod
+    def body_loads(self, sim) -> None:
+        """The fluid's force and torque on each floating body (``sim.bodies``, only called when
+        it is not None) from the rates' state, after the pair loop:
+        :meth:`pysphysics.bodies.FloatingBodies.update_loads` sets each body's loads. Reads
+        ``p.pos, vel, rho, mass``, ``p.extras["motion_id"]``, ``sim.p_over_rho2, sound`` and
+        the cell list."""
 
     @abstractmethod
     def step_maxima(self, sim) -> tuple:

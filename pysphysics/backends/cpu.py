@@ -52,7 +52,7 @@ class CpuBackend(Backend):
     def to_device(self, sim) -> None:
         pass
 
-    def to_host(self, sim) -> None:
+    def to_host(self, sim, names=None) -> None:
         pass
 
     def copy(self, dst, src) -> None:
@@ -83,6 +83,9 @@ class CpuBackend(Backend):
     def pair_rates(self, sim) -> None:
         sim.scheme.rates(sim.particles, sim.cells, sim.p_over_rho2, sim.sound, sim.drho, sim.acc,
                          sim.visc_max, sim.gravity, sim.passive)
+
+    def body_loads(self, sim) -> None:
+        sim.bodies.update_loads(sim)
 
     def step_maxima(self, sim) -> tuple:
         p = sim.particles

@@ -11,13 +11,11 @@ the guards' counts); the host arrays are made current by :meth:`CudaBackend.to_h
 step loop calls at output times, for gauges, checkpoints and failures (the seam's rules,
 :mod:`pysphysics.backends`).
 
-Refused (:func:`unsupported`, exit 2): a run over several MPI ranks. Two features run with the
-state copied back to the host, where their code reads it: floating bodies (the step loop sums
-the fluid's loads on each body on the host after every rate evaluation,
-:meth:`pysphysics.bodies.FloatingBodies.update_loads`, and checks the bodies after every step)
-and a moving tank's guards, which work in the tank's frame
-(:class:`pysphysics.guards.Guards`). Their results are the same; their cost is a copy of the
-state per evaluation or per step.
+Refused (:func:`unsupported`, exit 2): a run over several MPI ranks. Two checks read state on
+the host after every step: the floating bodies' (their particles' positions and motion ids are
+copied back; their loads are summed on the device, :meth:`CudaBackend.body_loads`) and a moving
+tank's guards, which work in the tank's frame (:class:`pysphysics.guards.Guards`: the whole
+state is copied back).
 
 The pair loop runs in ``physics.precision``, float32 unless the case chooses float64 (the state
 and the integration stay float64, as on the CPU).
@@ -151,8 +149,8 @@ class CudaBackend(Backend):
         problems = unsupported(sim)
         if problems:
             raise BackendUnavailable(
-                "the cuda backend does not run " + ", ".join(problems) + " yet (they run on the "
-                'CPU: run.backend = "cpu" or --backend cpu)')
+                "the cuda backend does not run " + ", ".join(problems) + " (the CPU does: "
+                'run.backend = "cpu" or --backend cpu)')
         from .cuda_sort import DeviceCellSort
 
         self._twins.clear()
@@ -164,7 +162,12 @@ class CudaBackend(Backend):
             self.dev(a)
         self._sorter = DeviceCellSort(sim.cells)
 
-    def to_host(self, sim) -> None:
+    def to_host(self, sim, names=None) -> None:
+        if names is not None:  # only these particle arrays (a check after each step)
+            arrays = sim.particles.state_arrays()
+            for name in names:
+                self.dev(arrays[name]).copy_to_host(arrays[name])
+            return
         for host, twin in list(self._twins.values()):
             if host.flags.writeable:
                 twin.copy_to_host(host)
@@ -293,6 +296,32 @@ class CudaBackend(Backend):
         if out is None:
             out = self._work[key] = self._cuda.to_device(np.asarray(g, dtype=dtype))
         return out
+
+    def body_loads(self, sim) -> None:
+        from ..boundaries.motion import MOTION_ID
+
+        p, k, s, bodies = sim.particles, self._k, self._sorter, sim.bodies
+        n_bodies = len(bodies.bodies)
+        motions = self._cuda.to_device(np.array([b.motion_id for b in bodies.bodies],
+                                                dtype=np.int64))
+        centres = self._cuda.to_device(np.array([np.asarray(b.position, dtype=float)
+                                                 for b in bodies.bodies]))
+        force = self._scratch("body_force", (p.dim, p.n), np.float64)
+        sc = bodies.scheme
+        kernel = k.body_force_kernel(sc.kernel_id, sc.viscosity_id, p.dim)
+        kernel[k.launch(p.n - p.n_fluid)](
+            self.dev(p.pos), self.dev(p.vel), self.dev(p.rho), self.dev(p.mass),
+            self.dev(sim.p_over_rho2), self.dev(sim.sound), s.cell, s.ncell, s.reach,
+            s.fluid_start, p.n_fluid, self.dev(p.extras[MOTION_ID]), motions,
+            *bodies.force_constants, force)
+        torques = 1 if p.dim == 2 else 3
+        out = self._scratch("body_sums", (n_bodies, p.dim + torques), np.float64)
+        k.body_sum_kernel[n_bodies, k.THREADS](self.dev(p.pos), force,
+                                                self.dev(p.extras[MOTION_ID]), p.n_fluid,
+                                                motions, centres, out)
+        sums = out.copy_to_host()
+        for body, row in zip(bodies.bodies, sums):
+            body.set_loads(row[: p.dim], float(row[p.dim]) if p.dim == 2 else row[p.dim:])
 
     def step_maxima(self, sim) -> tuple:
         p, k = sim.particles, self._k

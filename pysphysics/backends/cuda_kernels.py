@@ -42,6 +42,7 @@ import numpy as np
 from numba import cuda
 from numba.extending import overload
 
+from ..bodies import body_particle_force
 from ..boundaries.damping import relaxation
 from ..boundaries.mdbc import _fitted_wall_density
 from ..eos import pressure_terms
@@ -306,6 +307,84 @@ def ghost_motion_kernel(ghost, ghost_rest, pid, motion_id, moving, n_fluid, maps
                 ghost[d, c] = x
 
 
+@functools.cache
+def body_force_kernel(kernel_id: int, viscosity_id: int, dim: int):
+    """The fluid's force on every particle of a floating body (``motion_id`` one of
+    ``body_motions``) into ``force`` (dim, n): :func:`pysphysics.bodies.body_fluid_forces`, one
+    thread per wall particle."""
+
+    @cuda.jit(fastmath=True)
+    def kernel(pos, vel, rho, mass, p_over_rho2, sound, cell, ncell, reach, fluid_start, n_fluid,
+               motion_id, body_motions, h, kernel_alpha, eta2, half_alpha, half_beta, nu0,
+               force):
+        pos, vel, rho, mass = native(pos), native(vel), native(rho), native(mass)
+        p_over_rho2, sound, cell, ncell = native(p_over_rho2), native(sound), native(cell), native(ncell)
+        fluid_start = native(fluid_start)
+        for k in range(n_fluid + cuda.grid(1), rho.size, cuda.gridsize(1)):
+            on_body = False
+            for b in range(body_motions.size):
+                on_body = on_body or motion_id[k] == body_motions[b]
+            if on_body:
+                fx, fy, fz = body_particle_force(kernel_id, viscosity_id, dim, k, pos, vel, rho,
+                                                 mass, p_over_rho2, sound, cell, ncell, reach,
+                                                 fluid_start, h, kernel_alpha, eta2, half_alpha,
+                                                 half_beta, nu0)
+                force[0, k] = fx
+                force[dim - 1, k] = fz
+                if dim == 3:
+                    force[1, k] = fy
+
+    return kernel
+
+
+#: entries per thread of :func:`body_sum_kernel`'s sums: (dim force + 3 torque) at most
+_LOAD_SUMS = 6
+
+
+@cuda.jit
+def body_sum_kernel(pos, force, motion_id, n_fluid, body_motions, centres, out):
+    """Each body's total force and torque about its centre, one block per body:
+    ``out[b, :dim]`` = sum_k F_k, ``out[b, dim:]`` = sum_k (x_k - c_b) x F_k (2D: the y
+    component r_z F_x - r_x F_z only). Each thread sums every T-th particle in index order, then
+    the block adds the threads' sums pairwise in shared memory: the same order every run, so a
+    run is deterministic (float atomics would not be)."""
+    dim = pos.shape[0]
+    b = cuda.blockIdx.x
+    t = cuda.threadIdx.x
+    sums = cuda.shared.array((THREADS, _LOAD_SUMS), np.float64)
+    for q in range(_LOAD_SUMS):
+        sums[t, q] = 0.0
+    m = body_motions[b]
+    for k in range(n_fluid + t, pos.shape[1], cuda.blockDim.x):
+        if motion_id[k] == m:
+            fx = force[0, k]
+            fz = force[dim - 1, k]
+            rx = pos[0, k] - centres[b, 0]
+            rz = pos[dim - 1, k] - centres[b, dim - 1]
+            sums[t, 0] += fx
+            sums[t, dim - 1] += fz
+            if dim == 2:
+                sums[t, 2] += rz * fx - rx * fz
+            else:
+                fy = force[1, k]
+                ry = pos[1, k] - centres[b, 1]
+                sums[t, 1] += fy
+                sums[t, 3] += ry * fz - rz * fy
+                sums[t, 4] += rz * fx - rx * fz
+                sums[t, 5] += rx * fy - ry * fx
+    cuda.syncthreads()
+    stride = cuda.blockDim.x // 2
+    while stride > 0:
+        if t < stride:
+            for q in range(_LOAD_SUMS):
+                sums[t, q] += sums[t + stride, q]
+        cuda.syncthreads()
+        stride //= 2
+    if t == 0:
+        for q in range(out.shape[1]):
+            out[b, q] = sums[0, q]
+
+
 @cuda.jit(fastmath=True)
 def pressure_kernel(rho, rho0, b, gamma, c0, p, p_over_rho2, sound):
     """:func:`pysphysics.eos.update_pressure_terms` per particle."""
@@ -488,6 +567,10 @@ def ptx_signatures(dim: int, real_type, kernels=None) -> list:
         fn = mdbc_kernel(KERNELS.code(k), dim)
         out.append((fn.py_func, (v2, v1, v1, i8[:], v2, i8, i8[:], i8, v1, f8, i8[:], f8, f8, f8,
                                  f8, f8)))
+        for visc in ("artificial", "laminar", "none"):
+            fn = body_force_kernel(KERNELS.code(k), VISCOSITIES.code(visc), dim)
+            out.append((fn.py_func, (v2, v2, v1, v1, v1, v1, i8[:], i8[:], i8, i8[:], i8, i8[:],
+                                     i8[:], f8, f8, f8, f8, f8, f8, v2)))
         fn = sps_kernel(KERNELS.code(k), dim)
         out.append((fn.py_func, (v2, v2, v1, v1, i8, i8[:], i8[:], i8, i8[:], i8[:], f8, f8, f8,
                                  f8, f8, v2)))
@@ -513,6 +596,7 @@ def ptx_signatures(dim: int, real_type, kernels=None) -> list:
         (verlet_update.py_func, (v2, v2, v1, v2, v1, i8, f8, f8, v2, v1, types.boolean)),
         (update_boundary_density.py_func, (v1, v1, v1, f8, i8, f8)),
         (damping_kernel.py_func, (v2, v2, i8, f8, f8, f8, f8, v2)),
+        (body_sum_kernel.py_func, (v2, v2, i8[:], i8, i8[:], v2, v2)),
         (motion_kernel.py_func, (v2, v2, i8[:], v2, i8, f8[:, :, :, :])),
         (ghost_motion_kernel.py_func, (v2, v2, i8[:], i8[:], u1[:], i8, f8[:, :, :, :])),
     ]

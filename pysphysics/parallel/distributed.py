@@ -160,8 +160,8 @@ class DistributedBackend(Backend):
         self.inner.to_device(sim)
         self._need_rebuild = True  # a new host state (restore, dropped particles): new halos
 
-    def to_host(self, sim) -> None:
-        self.inner.to_host(sim)
+    def to_host(self, sim, names=None) -> None:
+        self.inner.to_host(sim, names)
 
     def copy(self, dst, src) -> None:
         self.inner.copy(dst, src)
@@ -361,6 +361,9 @@ class DistributedBackend(Backend):
         t0 = time.perf_counter()
         self.inner.pair_rates(sim)  # the halos' rows not evaluated: sim.passive
         self._work_s += time.perf_counter() - t0
+
+    def body_loads(self, sim) -> None:
+        self.inner.body_loads(sim)  # not reached: a parallel run refuses floating bodies
 
     def step_maxima(self, sim) -> tuple:
         amax, vmax, cmax, mu, nonfinite = self.inner.step_maxima(sim)
