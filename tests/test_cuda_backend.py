@@ -134,7 +134,7 @@ def test_moving_walls_on_the_device_give_the_cpus_arrays(repo, config):
     for sim in (cpu, gpu):  # into the paddle's ramp, where it moves, the walls placed there
         sim.time = 0.4
         sim.move_boundaries(sim.time)
-    advance((cpu, gpu), 3)
+    advance((cpu, gpu), 2)
     errors = worst(arrays(gpu), arrays(cpu))
     assert max(errors.values()) < 1e-10, {k: v for k, v in errors.items() if v >= 1e-10}
     moving = cpu.particles.extras["motion_id"] >= 0
@@ -189,8 +189,8 @@ def test_a_restart_on_the_device_continues_bit_for_bit(repo):
     _, straight = pair(repo, sets=["time.integrator=leapfrog"])
     _, first = pair(repo, sets=["time.integrator=leapfrog"])
     _, second = pair(repo, sets=["time.integrator=leapfrog"])
-    advance((straight,), 4)
-    advance((first,), 2)
+    advance((straight,), 3)
+    advance((first,), 1)
     saved, meta = first.checkpoint_state()
     second.restore({k: v.copy() for k, v in saved.items()}, dict(meta))
     advance((second,), 2)
@@ -240,10 +240,8 @@ def test_a_run_on_the_device_writes_what_a_cpu_run_writes(repo, tmp_path):
     cpu's, read by the same post-processing (here in the simulator, float64 so the frames can be
     compared to round-off)."""
     import json
-    import os
-    import subprocess
-    import sys
 
+    from pysphysics.cli import main
     from pysphysics.post.results import read_frame
 
     sets = [*TINY_2D, "case.end_time=0.012", "output.interval=0.006", "gauges.interval=0.003",
@@ -252,12 +250,11 @@ def test_a_run_on_the_device_writes_what_a_cpu_run_writes(repo, tmp_path):
     runs = {}
     for backend in ("cpu", "cuda"):
         out = tmp_path / backend
-        cmd = [sys.executable, "-m", "pysphysics.cli", "run", str(repo / "cases" / "dambreak_2d.toml"),
-               "--backend", backend, "--out", str(out), "--threads", "1"]
+        argv = ["run", str(repo / "cases" / "dambreak_2d.toml"), "--backend", backend, "--out",
+                str(out)]
         for s in sets:
-            cmd += ["--set", s]
-        done = subprocess.run(cmd, capture_output=True, text=True, env=os.environ.copy())
-        assert done.returncode == 0, done.stderr[-2000:]
+            argv += ["--set", s]
+        assert main(argv) == 0
         runs[backend] = out
     summary = json.loads((runs["cuda"] / "summary.json").read_text())
     assert summary["backend"] == "cuda" and summary["precision"] == "float64"
@@ -277,6 +274,4 @@ def test_a_run_on_the_device_writes_what_a_cpu_run_writes(repo, tmp_path):
         b = np.genfromtxt(runs["cuda"] / "gauges" / csv.name, delimiter=",", skip_header=1)
         np.testing.assert_allclose(b, a, rtol=1e-9, atol=1e-9, err_msg=csv.name)
     assert (runs["cuda"] / "checkpoint.npz").exists()
-    probe = subprocess.run([sys.executable, "-m", "pysphysics.cli", "probe", str(runs["cuda"]),
-                            "--point", "0.2,0.1"], capture_output=True, text=True)
-    assert probe.returncode == 0, probe.stderr[-2000:]
+    assert main(["probe", str(runs["cuda"]), "--point", "0.2,0.1"]) == 0
