@@ -54,7 +54,7 @@ def problem() -> str | None:
     try:
         cuda.current_context()
     except Exception as exc:  # the driver's own words: no driver, no device, a too old driver
-        reason = " ".join(str(exc).split()).rstrip(": ")
+        reason = " ".join(str(exc).split()).rstrip(": .")
     else:
         reason = "numba-cuda finds no usable device"
     return (f"the cuda backend found no usable NVIDIA GPU: {reason}. Check that nvidia-smi lists "
