@@ -23,12 +23,23 @@ from numba import literally, njit, prange
 from .jit import INLINE, PARALLEL, SERIAL
 
 
+#: the magnitude from which a float's floor no longer fits an int64 (2^63)
+_INT64_LIMIT = 2.0**63
+
+
 @njit(**SERIAL)
 def _cell_of(pos, i, origin, inv_cell, ncell, dim):
+    """The cell of particle ``i`` (the module docstring's numbering), for every backend (the
+    CUDA backend's sort calls it per particle). A coordinate whose cell index does not fit an
+    int64 (NaN, inf, far away) goes to cell 0 of its axis: the float-to-int conversion is
+    undefined there (x86 gives INT64_MIN, which the clamp took to 0; a GPU saturates)."""
     c = 0
     stride = 1
     for d in range(dim):
-        k = int(math.floor((pos[d, i] - origin[d]) * inv_cell))  # np.floor: no CUDA lowering
+        t = (pos[d, i] - origin[d]) * inv_cell
+        k = 0
+        if abs(t) < _INT64_LIMIT:  # False for NaN
+            k = int(math.floor(t))  # math.floor: np.floor has no CUDA lowering
         k = min(max(k, 0), ncell[d] - 1)
         c += k * stride
         stride *= ncell[d]

@@ -226,7 +226,7 @@ def test_ptx_signatures_list_every_kernel():
     """Each kernel of the module has its PTX signature (device functions are compiled with the
     kernels that call them); the types are those of the arrays the sort launches them with."""
     kernels = {name for name, obj in vars(cuda_sort).items()
-               if hasattr(obj, "py_func") and name != "_device_cell_of"}
+               if hasattr(obj, "py_func") and obj.py_func.__module__ == cuda_sort.__name__}
     for dim in (2, 3):
         sigs = cuda_sort.ptx_signatures(dim)
         assert {fn.__name__ for fn, _ in sigs} == kernels

@@ -6,8 +6,8 @@ permutation of every array. The CPU counting sort is stable (the particles of on
 previous relative order), so the device sort is stable and deterministic too. Per block, in one
 stream and with no particle data on the host:
 
-1. ``_count_cells``: the cell of each particle (``_device_cell_of``, the twin of the CPU's
-   ``_cell_of``: the same floors and clamps), kept in ``key``, and the histogram of the cells
+1. ``_count_cells``: the cell of each particle (the CPU's ``neighbours._cell_of``, compiled for
+   the device), kept in ``key``, and the histogram of the cells
    (atomic adds: integer sums, so their order does not matter);
 2. ``_scan_tiles`` / ``_add_tile_offsets``: the exclusive scan of the histogram into ``start``
    (plus the block's first index), a tiled multi-block scan: each block scans a tile of
@@ -38,42 +38,12 @@ its size when the atomics arrived nearly in order and quadratic at worst.
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 from numba import cuda, types
 
-from ..neighbours import CellGrid
-
-#: the magnitude from which a float's floor no longer fits an int64 (2^63)
-_INT64_LIMIT = 2.0**63
-
-
-@cuda.jit(device=True)
-def _device_cell_of(pos, i, origin, inv_cell, ncell, dim):
-    """The cell of particle ``i``, as :func:`pysphysics.neighbours._cell_of` computes it.
-
-    The CPU function itself cannot be compiled for the device: numba-cuda has no ``np.floor``
-    (0.30.4: ``KeyError: <ufunc 'floor'>``), so this is its twin with ``math.floor``, giving the
-    same cells (``tests/test_cuda_sort.py`` compares them). ``(x - origin) * inv_cell`` rounds the
-    same on both (no multiply-add to contract). A coordinate whose cell index does not fit an
-    int64 (NaN, inf, far away) goes to cell 0 of its axis, where the CPU's float-to-int
-    conversion (x86: the "integer indefinite" INT64_MIN) clamps it; the device's conversion
-    would saturate instead, and the simulator's ``math.floor`` raise.
-    """
-    c = 0
-    stride = 1
-    for d in range(dim):
-        t = (pos[d, i] - origin[d]) * inv_cell
-        k = 0
-        if abs(t) < _INT64_LIMIT:  # False for NaN
-            k = int(math.floor(t))  # noqa: RUF046 (numba-cuda types math.floor as a float)
-        k = min(max(k, 0), ncell[d] - 1)
-        c += k * stride
-        stride *= ncell[d]
-    return c
-
+from ..neighbours import CellGrid, _cell_of
+from .cuda_kernels import native
 
 #: True in numba's CUDA simulator, which runs one Python thread per GPU thread (a few ms each to
 #: start and more at each barrier, against microseconds for the work of a thread)
@@ -120,9 +90,11 @@ def _fill(a, value):
 @cuda.jit
 def _count_cells(pos, lo, hi, origin, inv_cell, ncell, key, count):
     """Cell of each particle ``lo <= k < hi`` into ``key[k]`` (the CPU's cells, see
-    :func:`_device_cell_of`), and ``count[c] += 1`` per particle of cell ``c``."""
+    :func:`pysphysics.neighbours._cell_of`, the same function), and ``count[c] += 1`` per
+    particle of cell ``c``."""
+    pos, origin, ncell = native(pos), native(origin), native(ncell)
     for k in range(lo + cuda.grid(1), hi, cuda.gridsize(1)):
-        c = _device_cell_of(pos, k, origin, inv_cell, ncell, pos.shape[0])
+        c = _cell_of(pos, k, origin, inv_cell, ncell, pos.shape[0])
         key[k] = c
         cuda.atomic.add(count, c, 1)
 
