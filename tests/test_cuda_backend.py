@@ -114,7 +114,21 @@ MOVING = {
 }
 
 
-@pytest.mark.parametrize("config", CONFIGS)
+#: configurations the default suite leaves to ``-m slow`` (for its time: in the simulator each
+#: configuration compiles the shared functions for the CPU again, 20-45 s from an empty cache):
+#: the other integrators' updates, the other kernels, SPS, the filters, a rotating paddle, a
+#: moving tank. The default suite keeps the symplectic scheme with artificial viscosity and
+#: Fourtakas diffusion, laminar viscosity with Molteni-Colagrossi under leapfrog, mDBC, float32,
+#: 3D, a piston with its damping zone and a floating body.
+SLOW = {"predictor-corrector, quintic", "MLS filter", "flap", "sloshing tank",
+        "SPS, Shepard filter", "verlet, inviscid, no diffusion, cubic"}
+
+
+def cases(configs):
+    return [pytest.param(k, marks=pytest.mark.slow) if k in SLOW else k for k in configs]
+
+
+@pytest.mark.parametrize("config", cases(CONFIGS))
 def test_the_device_gives_the_cpus_arrays_in_float64(repo, config):
     cpu, gpu = pair(repo, sets=[*CONFIGS[config], "physics.precision=float64"])
     advance((cpu, gpu), 3)
@@ -123,7 +137,7 @@ def test_the_device_gives_the_cpus_arrays_in_float64(repo, config):
     assert gpu.step_count == cpu.step_count == 3
 
 
-@pytest.mark.parametrize("config", MOVING)
+@pytest.mark.parametrize("config", cases(MOVING))
 def test_moving_walls_on_the_device_give_the_cpus_arrays(repo, config):
     """Wavemakers (with mDBC's moving ghosts), the damping zone and a moving tank: the motions
     as affine maps on the device against the CPU's own (module docstring: the maps reproduce the
