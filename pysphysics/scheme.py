@@ -61,7 +61,7 @@ class PairState(NamedTuple):
 
 class PairConstants(NamedTuple):
     """The scalars of :func:`pair_rates`, in its precision: fixed for a run
-    (``Scheme._loop_constants``) but gravity, which the caller passes with each evaluation."""
+    (``Scheme.loop_constants``) but gravity, which the caller passes with each evaluation."""
 
     h: float  # smoothing length (m)
     support: float  # kernel support radius (m)
@@ -210,7 +210,7 @@ class Scheme:
         return Specialised(sps_stress_pass, self.kernel_id, self.dim)
 
     @cached_property
-    def _loop_constants(self):
+    def loop_constants(self):
         """The pair loop's fixed scalars, in its precision: :class:`PairConstants` less gravity."""
         real = PRECISIONS[self.precision].data["dtype"]
         scalars = tuple(real(v) for v in (
@@ -270,7 +270,7 @@ class Scheme:
         """Evaluate d rho/dt (all particles) and d v/dt (fluid) into ``drho`` and ``acc``;
         ``passive`` (uint8 per particle, 1: not evaluated, its rates 0), None for all."""
         sps = self.sps_stress(particles, cells) if self.viscosity == "laminar_sps" else _NO_SPS
-        grid, nthreads, fixed = cells.grid(), get_num_threads(), self._loop_constants
+        grid, nthreads, fixed = cells.grid(), get_num_threads(), self.loop_constants
         volume = _NO_VOLUME[self.precision]
         if self.diffusion != "none":  # m/rho in the loop's precision, read by diffusion only
             volume = np.divide(particles.mass, particles.rho, casting="same_kind",

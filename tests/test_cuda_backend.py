@@ -34,7 +34,8 @@ from pysphysics.backends import BackendUnavailable
 from pysphysics.guards import GuardFailure
 from pysphysics.io.casefile import load_case
 
-cuda_backend = pytest.importorskip("pysphysics.backends.cuda")
+# numba-cuda is in the test extra: a failed import fails the file, it does not skip it
+from pysphysics.backends import cuda as cuda_backend  # noqa: E402
 
 #: a 1 m tank with a 0.4 m x 0.6 m column, ~150 particles at dx = 0.1 m
 TINY_2D = ["resolution.dx=0.1", "dambreak.tank_length=1.0", "dambreak.tank_height=1.0",

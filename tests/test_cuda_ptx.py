@@ -39,7 +39,6 @@ SCRIPT = textwrap.dedent("""
 
 
 def test_every_kernel_compiles_to_ptx_for_sm90(repo):
-    pytest.importorskip("numba_cuda")
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_ENABLE_CUDASIM"}
     probe = subprocess.run([sys.executable, "-c", "from numba.cuda.cudadrv import nvvm; "
                             "nvvm.NVVM()"], env=env, capture_output=True, text=True)

@@ -24,7 +24,6 @@ and the integration stay float64, as on the CPU).
 from __future__ import annotations
 
 import importlib.util
-import os
 
 import numpy as np
 
@@ -37,9 +36,11 @@ INSTALL = ('pip install "pysphysics[cuda]" (from a clone: pip install ".[cuda]")
 
 
 def simulated() -> bool:
-    """True when numba's CUDA simulator stands in for a device (``NUMBA_ENABLE_CUDASIM=1``: the
-    kernels run on the CPU, one Python thread per GPU thread; for tests, not for speed)."""
-    return os.environ.get("NUMBA_ENABLE_CUDASIM", "0") not in ("", "0")
+    """True when numba's CUDA simulator stands in for a device (``NUMBA_ENABLE_CUDASIM=1``, as
+    numba read it: the kernels run on the CPU as Python; for tests, not for speed)."""
+    from numba.core import config
+
+    return bool(config.ENABLE_CUDASIM)
 
 
 def problem() -> str | None:
@@ -132,6 +133,13 @@ class CudaBackend(Backend):
         a = self._work.get(name)
         if a is None or a.shape != tuple(shape) or a.dtype != np.dtype(dtype):
             a = self._work[name] = self._cuda.to_device(np.zeros(shape, dtype))
+        return a
+
+    def _zeroed(self, name, size, dtype):
+        """A small device array of reductions, kept and set to zero for each use (no device
+        allocation per step)."""
+        a = self._scratch(name, (size,), dtype)
+        a.copy_to_device(np.zeros(size, dtype))
         return a
 
     def _launcher(self, kernel, size_arg):
@@ -249,7 +257,7 @@ class CudaBackend(Backend):
         real = PRECISIONS[scheme.precision].data["dtype"]
         n, dim = p.n, p.dim
         (h, support, kernel_alpha, eta2, alpha, beta, wall_factor, nu0, delta_h_c0), rest = (
-            scheme._loop_constants[:9], scheme._loop_constants[9:])
+            scheme.loop_constants[:9], scheme.loop_constants[9:])
         hydrostatic_coef, wall_blocks = rest
         vel = self._in_precision("vel", self.dev(p.vel), real)
         rho = self._in_precision("rho", self.dev(p.rho), real)
@@ -325,8 +333,8 @@ class CudaBackend(Backend):
 
     def step_maxima(self, sim) -> tuple:
         p, k = sim.particles, self._k
-        out = self._cuda.to_device(np.zeros(4))
-        count = self._cuda.to_device(np.zeros(1, dtype=np.int64))
+        out = self._zeroed("maxima", 4, np.float64)
+        count = self._zeroed("nonfinite", 1, np.int64)
         k.maxima_kernel[k.launch(p.n)](self.dev(sim.acc), self.dev(p.vel), self.dev(p.rho),
                                         self.dev(sim.sound), self.dev(sim.visc_max), p.n_fluid,
                                         out, count)
@@ -386,7 +394,7 @@ class CudaBackend(Backend):
         floor = floor_x.size > 0
         x0 = float(floor_x[0]) if floor else 0.0
         inv_step = 1.0 / float(floor_x[1] - floor_x[0]) if floor else 0.0
-        counts = self._cuda.to_device(np.zeros(3, dtype=np.int64))
+        counts = self._zeroed("guard_counts", 3, np.int64)
         flags = self.dev(guards._flags)
         k.classify_kernel[k.launch(p.n_fluid)](
             self.dev(p.pos), self.dev(p.rho), p.n_fluid, self._const(b.domain_lower),

@@ -90,10 +90,12 @@ THREADS = 4 if SIMULATED else 128
 MAX_BLOCKS = 2 if SIMULATED else None
 
 
-def launch(n: int) -> tuple[int, int]:
-    """``(blocks, threads)`` for a kernel over ``n`` particles (at least one block)."""
-    blocks = max(1, math.ceil(n / THREADS))
-    return (blocks if MAX_BLOCKS is None else min(blocks, MAX_BLOCKS)), THREADS
+def launch(n: int, threads: int = THREADS) -> tuple[int, int]:
+    """``(blocks, threads)`` for a kernel over ``n`` entries, one per thread: at most
+    :data:`MAX_BLOCKS` blocks (the kernels stride over the rest), at least one (an empty grid is
+    a launch error)."""
+    blocks = max(1, math.ceil(n / threads))
+    return (blocks if MAX_BLOCKS is None else min(blocks, MAX_BLOCKS)), threads
 
 
 @functools.cache
@@ -153,6 +155,10 @@ def pair_kernel(kernel_id: int, viscosity_id: int, diffusion_id: int, dim: int):
                 for d in range(dim):
                     acc[d, i] = zero
                 continue
+            # The rows of cells are walked here as in scheme.pair_rates (the search, not the
+            # physics: that is fluid_pair's and block_constants'). A shared gather with these
+            # loops inside would be inlined into the CPU's prange loop, which was measured to
+            # cost 8 s more on a cold start for the walls' gather (scheme.wall_continuity_rates).
             own = (x[i], y[i], z[i], vx[i], vy[i], vz[i], rho[i], p_over_rho2[i], sound[i])
             cc = cell_coords(cell[i], ncell, dim)
             ar = zero

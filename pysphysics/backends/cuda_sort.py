@@ -43,16 +43,13 @@ import numpy as np
 from numba import cuda, types
 
 from ..neighbours import CellGrid, _cell_of
-from .cuda_kernels import native
+from .cuda_kernels import SIMULATED, native
+from .cuda_kernels import launch as _launch
 
-#: True in numba's CUDA simulator, which runs one Python thread per GPU thread (a few ms each to
-#: start and more at each barrier, against microseconds for the work of a thread)
-SIMULATED = bool(numba.config.ENABLE_CUDASIM)
 #: threads per block of the kernels over particles or cells; their loops stride over the grid, so
 #: a grid smaller than the work is correct, which lets the simulator run two blocks of 4 threads
+#: (:data:`pysphysics.backends.cuda_kernels.MAX_BLOCKS`)
 THREADS = 4 if SIMULATED else 256
-#: at most this many blocks per launch (None: as many as the work needs, one entry per thread)
-MAX_BLOCKS = 2 if SIMULATED else None
 #: threads per block of the scan, and the entries each scans serially (in the simulator few
 #: threads with long serial runs, whose barriers cost the most)
 SCAN_THREADS = 4 if SIMULATED else 256
@@ -66,13 +63,8 @@ VECTOR_DTYPES = (np.float64, np.float32)
 
 
 def launch(count: int, threads: int = THREADS) -> tuple[int, int]:
-    """``(blocks, threads)`` for a kernel over ``count`` entries: one entry per thread, at most
-    :data:`MAX_BLOCKS` blocks (the kernels stride over the rest), at least one (an empty grid is a
-    launch error)."""
-    blocks = max(1, (count + threads - 1) // threads)
-    if MAX_BLOCKS is not None:
-        blocks = min(blocks, MAX_BLOCKS)
-    return blocks, threads
+    """:func:`pysphysics.backends.cuda_kernels.launch` with this module's threads per block."""
+    return _launch(count, threads)
 
 
 # --- kernels -------------------------------------------------------------------------------------
