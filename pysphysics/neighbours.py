@@ -200,6 +200,8 @@ class CellList:
         self.ncell = np.maximum(np.ceil((upper - lower) / cell_size).astype(np.int64), 1)
         self.ncells = int(np.prod(self.ncell))
         self.inv_cell = 1.0 / self.cell_size
+        #: (dim,) the grid's centre (m): a float32 pair loop rounds positions relative to it
+        self.centre = self.origin + 0.5 * self.ncell * self.cell_size
         self.fluid_start = np.zeros(self.ncells + 1, dtype=np.int64)
         self.boundary_start = np.zeros(self.ncells + 1, dtype=np.int64)
         self._count = np.zeros(self.ncells, dtype=np.int64)

@@ -42,10 +42,10 @@ from .terms import (ARTIFICIAL_VISCOSITY, DENSITY_DIFFUSIONS, FOURTAKAS, LAMINAR
 
 class PairState(NamedTuple):
     """What :func:`pair_rates` reads per particle: the state and the fields derived from it for
-    this evaluation, in the loop's precision except ``pos`` (float64, differenced before
-    rounding)."""
+    this evaluation, in the loop's precision."""
 
-    pos: np.ndarray  # (dim, n) positions (m), float64
+    #: (dim, n) positions (m); in float32 relative to the cell grid's centre (``CellList.centre``)
+    pos: np.ndarray
     vel: np.ndarray  # (dim, n) velocities (m/s)
     rho: np.ndarray  # (n,) densities (kg/m^3)
     mass: np.ndarray  # (n,) masses (kg)
@@ -187,7 +187,7 @@ class Scheme:
         if not self.wall_continuity:
             out.append("wall particles: no gather (their density comes from the wall model)")
         if self.precision == "float32":
-            out.append("pair loop in float32 (positions differenced in float64)")
+            out.append("pair loop in float32 (positions relative to the domain's centre)")
         if self.density_filter != "none":
             out.append(f"then every {self.filter_every} steps: {self.density_filter} density filter "
                        "(separate pass)")
@@ -234,15 +234,15 @@ class Scheme:
         """Bytes of the work arrays the rates and the filter hold for ``n`` particles (what
         ``_work`` holds once they have run): the SPS stress, m/rho for density diffusion, the
         filtered density and, for a float32 loop, the float32 copies of the inputs and rates."""
-        sps = 6 * n if self.viscosity == "laminar_sps" else 0
+        sps = 6 * n if self.viscosity == "laminar_sps" else 0  # in the loop's precision
         volume = n if self.diffusion != "none" else 0  # m/rho, in the loop's precision
-        total = 8 * sps + (8 * n_fluid if self.density_filter != "none" else 0)
+        total = 8 * n_fluid if self.density_filter != "none" else 0
         if self.precision == "float32":
-            # vel, rho, mass, p/rho^2, c, m/rho, SPS stress (or its placeholder), gravity in;
+            # positions, vel, rho, mass, p/rho^2, c, m/rho, the SPS stress, gravity in;
             # d rho/dt, acceleration, viscous maximum out
-            total += 4 * ((2 * dim + 6) * n + volume + (sps or _NO_SPS.size) + dim)
+            total += 4 * ((3 * dim + 6) * n + volume + sps + dim)
         else:
-            total += 8 * volume
+            total += 8 * (volume + sps)
         return total
 
     def filter_density(self, particles, cells, step: int) -> bool:
@@ -257,8 +257,9 @@ class Scheme:
         return True
 
     def sps_stress(self, particles, cells):
-        """tau/rho^2 per particle, shape (6, n) (zero for walls), for the SPS model."""
-        out = self._array("sps", (6, particles.n))
+        """tau/rho^2 per particle, shape (6, n) (zero for walls), for the SPS model, in the pair
+        loop's precision."""
+        out = self._array("sps", (6, particles.n), PRECISIONS[self.precision].data["dtype"])
         self._sps_pass(particles.pos, particles.vel, particles.rho, particles.mass,
                        particles.n_fluid, cells.cell, cells.ncell, cells.reach, cells.fluid_start,
                        cells.boundary_start, self.h, self.kernel_alpha, self.sps_delta,
@@ -269,7 +270,8 @@ class Scheme:
               passive=None):
         """Evaluate d rho/dt (all particles) and d v/dt (fluid) into ``drho`` and ``acc``;
         ``passive`` (uint8 per particle, 1: not evaluated, its rates 0), None for all."""
-        sps = self.sps_stress(particles, cells) if self.viscosity == "laminar_sps" else _NO_SPS
+        sps = (self.sps_stress(particles, cells) if self.viscosity == "laminar_sps"
+               else _NO_SPS[self.precision])
         grid, nthreads, fixed = cells.grid(), get_num_threads(), self.loop_constants
         volume = _NO_VOLUME[self.precision]
         if self.diffusion != "none":  # m/rho in the loop's precision, read by diffusion only
@@ -282,20 +284,23 @@ class Scheme:
                        grid, PairConstants(*fixed, gravity), PairRates(drho, acc, visc_max),
                        nthreads)
             return
-        # float32 pair loop: float32 copies in, float64 rates out; positions stay float64 (the
-        # loop takes their differences before rounding).
+        # float32 pair loop: float32 copies in, float64 rates out. Positions are rounded to
+        # float32 relative to the cell grid's centre, so that the loop is float32 throughout:
+        # float64 positions held it to 4 lanes of 128 bits with a conversion per coordinate, no
+        # faster than float64 (benchmarks/NOTES.md).
         n, dim, f = particles.n, particles.dim, np.float32
+        pos32 = np.subtract(particles.pos, cells.centre[:, None], casting="same_kind",
+                            out=self._array("pos32", particles.pos.shape, f))
         ins = [self._array(name, np.shape(src), f) for name, src in (
             ("vel32", particles.vel), ("rho32", particles.rho), ("mass32", particles.mass),
-            ("pr2_32", p_over_rho2), ("sound32", sound), ("sps32", sps), ("g32", gravity))]
+            ("pr2_32", p_over_rho2), ("sound32", sound), ("g32", gravity))]
         for dst, src in zip(ins, (particles.vel, particles.rho, particles.mass, p_over_rho2, sound,
-                                  sps, gravity)):
+                                  gravity)):
             np.copyto(dst, src, casting="same_kind")
         outs = [self._array("drho32", (n,), f), self._array("acc32", (dim, n), f),
                 self._array("vmax32", (n,), f)]
-        vel, rho, mass, pr2, c, sps32, g32 = ins
-        state = PairState(particles.pos, vel, rho, mass, volume, pr2, c, sps32, particles.n_fluid,
-                          passive)
+        vel, rho, mass, pr2, c, g32 = ins
+        state = PairState(pos32, vel, rho, mass, volume, pr2, c, sps, particles.n_fluid, passive)
         self._loop(state, grid, PairConstants(*fixed, g32), PairRates(*outs), nthreads)
         for dst, src in zip((drho, acc, visc_max), outs):
             np.copyto(dst, src)
@@ -306,8 +311,9 @@ _NO_PASSIVE = np.zeros(0, dtype=np.uint8)  # every particle's rates evaluated
 
 @njit(**INLINE)
 def _separation(xi, yi, zi, x, y, z, j, dim, h):
-    """r_ij = r_i - r_j and r_ij^2 in the pair loop's precision (``dy`` = 0 in 2D). The float64
-    positions are differenced first: exact far from the origin even in float32."""
+    """r_ij = r_i - r_j and r_ij^2 in the pair loop's precision (``dy`` = 0 in 2D). Positions
+    in float64 (the CUDA backend's in either precision) are differenced before rounding; the CPU's
+    float32 loop reads float32 positions relative to the domain's centre."""
     dx = real(h, xi - x[j])
     dy = real(h, 0.0)
     dz = real(h, zi - z[j])
@@ -565,8 +571,10 @@ PRECISIONS = Registry(
     "physics.precision", "floating-point precision of the pair loop (the state and the time "
     "integration stay float64)", "float64", [
         Method("float64", "double precision", data={"dtype": np.float64}),
-        Method("float32", "single precision: faster; positions are differenced in float64 first, "
-               "so a tank far from the origin keeps its accuracy", data={"dtype": np.float32}),
+        Method("float32", "single precision: faster; positions enter the pair loop relative to "
+               "the domain's centre, so a tank far from the origin keeps its accuracy",
+               data={"dtype": np.float32}),
     ])
-_NO_SPS = np.zeros((6, 1))  # placeholder argument when the SPS term is not in the loop
+#: placeholder argument when the SPS term is not in the loop
+_NO_SPS = {m.name: np.zeros((6, 1), m.data["dtype"]) for m in PRECISIONS}
 _NO_VOLUME = {m.name: np.zeros(1, m.data["dtype"]) for m in PRECISIONS}  # m/rho, no diffusion
