@@ -158,3 +158,18 @@ def test_divider_floor_reports_every_body_in_both_precisions():
     b = np.linspace(1.9, 2.1, 64)
     assert divider_floor._sqrt_div_sum(a, b) == pytest.approx(np.sqrt(a).sum() + (1 / (a * b)).sum())
     assert divider_floor._fma_sum(a, b) == pytest.approx(((a * b + a) * b).sum())
+
+
+def test_thread_ceiling_bodies_sum_what_they_say_on_any_thread_count():
+    """benchmarks/thread_ceiling.py: each thread's share of the sums adds up to the whole, on 1
+    and 2 threads, and a round's ratio is a positive number."""
+    import thread_ceiling
+
+    a = np.linspace(0.1, 1.0, 37)
+    want = sum((np.sqrt(a + r) / (a + r + 1.0)).sum() for r in range(3))
+    want_fma = sum(((a * (1.0 + 1e-9 * r) + a) * (1.0 + 1e-9 * r)).sum() for r in range(3))
+    for threads in (1, 2):
+        assert thread_ceiling._sqrt_div(a, threads, 3) == pytest.approx(want, rel=1e-12)
+        assert thread_ceiling._fma(a, threads, 3) == pytest.approx(want_fma, rel=1e-12)
+    r = thread_ceiling.ratios(thread_ceiling._fma, 1, rounds=2, repeat=2, n=64)
+    assert len(r) == 2 and all(x > 0 for x in r)

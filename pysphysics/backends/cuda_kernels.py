@@ -204,7 +204,8 @@ def mdbc_kernel(kernel_id: int, dim: int):
         for b in range(n_fluid + cuda.grid(1), rho.size, cuda.gridsize(1)):
             rho[b] = _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ncell,
                                           reach, origin, inv_cell, fluid_start, inv_h,
-                                          kernel_alpha, rho0, min_kernel_sum, min_fit_ratio, a, v)
+                                          kernel_alpha, rho0, min_kernel_sum, min_fit_ratio, a,
+                                          v)[0]
 
     return kernel
 

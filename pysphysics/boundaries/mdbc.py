@@ -207,8 +207,9 @@ def hadamard_ratio(a, m):
 def _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ncell, reach, origin,
                          inv_cell, fluid_start, inv_h, kernel_alpha, rho0, min_kernel_sum,
                          min_fit_ratio, a, v):
-    """The mDBC density of wall particle ``b`` (see :func:`mdbc_wall_density`); ``a`` and ``v``
-    are (dim + 1)^2 and dim + 1 work arrays, overwritten.
+    """The mDBC density of wall particle ``b`` (see :func:`mdbc_wall_density`) and whether any
+    fluid particle is in the rows of cells around its ghost (False: the density is ``rho0``);
+    ``a`` and ``v`` are (dim + 1)^2 and dim + 1 work arrays, overwritten.
 
     The moments are summed here, not shared with the MLS filter's
     (:func:`pysphysics.filters.mls_density`): this fit sums x_j - x_g in units of h over the
@@ -220,7 +221,7 @@ def _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ncell, r
     k = pid[b]
     gx = ghost[0, k]
     if gx != gx:  # NaN: out of the fluid's reach
-        return rho0
+        return rho0, False
     gy = ghost[1, k]
     gz = ghost[dim - 1, k]
     cc = cell_coords(_cell_of(ghost, k, origin, inv_cell, ncell, dim), ncell, dim)
@@ -239,8 +240,10 @@ def _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ncell, r
     mx = 0.0
     my = 0.0
     mz = 0.0
+    wet = False
     for row in range(nrows):
         j0, j1 = row_range(cc, row, ncell, dim, fluid_start, reach)
+        wet = wet or j1 > j0
         for j in range(np.uint64(j0), np.uint64(j1)):
             rx = (pos[0, j] - gx) * inv_h
             rz = (pos[dim - 1, j] - gz) * inv_h
@@ -268,7 +271,7 @@ def _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ncell, r
                 syz += vw * ry * rz
                 my += mw * ry
     if s0 <= 0.0:
-        return rho0
+        return rho0, wet
     value = m0 / s0
     if s0 >= min_kernel_sum:
         m = dim + 1
@@ -296,7 +299,7 @@ def _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ncell, r
                      + v[m - 1] * (pos[dim - 1, b] - gz) * inv_h)
             if dim == 3:
                 value += v[2] * (pos[1, b] - gy) * inv_h
-    return max(value, rho0)
+    return max(value, rho0), wet
 
 
 @njit(**PARALLEL)
@@ -309,7 +312,10 @@ def mdbc_wall_density(kernel_id, dim, pos, rho, mass, pid, ghost, n_fluid, nthre
     copy, which takes its owner's.
 
     Chunks of walls dealt round-robin to the ``nthreads`` threads, as in the pair loop: the wet
-    walls are a few regions of the wall block, which halves would give to one thread.
+    walls are a few regions of the wall block, which halves would give to one thread. The walls
+    of a cell are consecutive and their ghosts mostly share a cell: once a ghost's rows of cells
+    hold no fluid, the next walls whose ghosts are in that cell get ``rho0`` (what the search
+    gives them) without searching.
     """
     kernel_id = literally(kernel_id)
     dim = literally(dim)
@@ -322,13 +328,22 @@ def mdbc_wall_density(kernel_id, dim, pos, rho, mass, pid, ghost, n_fluid, nthre
         v = np.empty(dim + 1)
         for chunk in range(t, nchunks, nthreads):
             lo = n_fluid + chunk * CHUNK
+            dry_cell = -1
             for b in range(lo, min(lo + CHUNK, n)):
                 if masked and passive[b]:
                     continue
-                rho[b] = _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ncell,
-                                              reach, origin, inv_cell, fluid_start, inv_h,
-                                              kernel_alpha, rho0, min_kernel_sum,
-                                              min_fit_ratio, a, v)
+                k = pid[b]
+                ghost_cell = -2  # NaN: _fitted_wall_density returns rho0 at once
+                if ghost[0, k] == ghost[0, k]:
+                    ghost_cell = _cell_of(ghost, k, origin, inv_cell, ncell, dim)
+                if ghost_cell == dry_cell:
+                    rho[b] = rho0
+                    continue
+                rho[b], wet = _fitted_wall_density(
+                    kernel_id, dim, b, pos, rho, mass, pid, ghost, ncell, reach, origin, inv_cell,
+                    fluid_start, inv_h, kernel_alpha, rho0, min_kernel_sum, min_fit_ratio, a, v)
+                if not wet and ghost_cell >= 0:
+                    dry_cell = ghost_cell
 
 
 _NO_PASSIVE = np.zeros(0, dtype=np.uint8)
