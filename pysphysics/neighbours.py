@@ -107,9 +107,9 @@ def block_row_range(cc, row, nrows, ncell, dim, fluid_start, boundary_start, rea
             for j in range(np.uint64(j0), np.uint64(j1)):
                 ...
 
-    For the cold passes (density filters, SPS velocity gradient, neighbour counting). The pair
-    loop keeps its own two loops: its density diffusion differs between the blocks, and it is the
-    measured hot path.
+    For the cold passes (density filters, SPS velocity gradient, neighbour counting); the pair
+    loop finds its ranges with it once per cell (the particles of a cell share them) and keeps
+    two loops over them: its density diffusion differs between the blocks.
     """
     if row < nrows:
         return row_range(cc, row, ncell, dim, fluid_start, reach)

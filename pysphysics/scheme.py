@@ -31,7 +31,7 @@ from numba import get_num_threads, literally, njit, prange
 from .filters import DENSITY_FILTERS
 from .jit import CHUNK, INLINE, PARALLEL, SERIAL, Specialised, fmax, real
 from .kernels import KERNELS, kernel_gradient, kernel_normalisation, support_radius
-from .neighbours import cell_coords, row_range
+from .neighbours import block_row_range, cell_coords, row_range
 from .registry import Method, Registry
 from .sps import sps_stress_pass
 from .terms import (ARTIFICIAL_VISCOSITY, DENSITY_DIFFUSIONS, FOURTAKAS, LAMINAR_SPS,
@@ -432,7 +432,7 @@ def wall_pair(kernel_id, dim, i, j, x, y, z, vx, vy, vz, mass, h, inv_h, kernel_
 @njit(**SERIAL)
 def wall_continuity_rates(kernel_id, dim, lo, hi, wall_blocks, x, y, z, vx, vy, vz, mass, cell,
                           ncell, reach, fluid_start, h, kernel_alpha, drho, visc_max, passive,
-                          masked):
+                          masked, ranges):
     """d rho_i/dt = sum_j m_j v_ij . grad_i W_ij over the fluid for wall particles lo..hi-1
     (``wall_blocks`` 1), or 0 (0: the wall model sets their density, or ``masked`` and
     ``passive[i]``: see :class:`PairState`); ``visc_max`` of walls is 0.
@@ -441,23 +441,32 @@ def wall_continuity_rates(kernel_id, dim, lo, hi, wall_blocks, x, y, z, vx, vy, 
     not, the density diffusion skips walls, and |v_ij . r_ij| / (r_ij^2 + eta^2) of a wall-fluid
     pair is symmetric, so it is already in the fluid particle's maximum. So no pressure,
     viscosity or division per pair. The walls of a cell are consecutive: once one finds no fluid
-    in its rows of cells, the others of that cell skip the search. A function of its own, called
-    once per chunk by :func:`pair_rates`: inlined there, numba's typing of the parallel loop took
-    7 s longer on a cold start; called once per particle, the calls cost 13 % of a 3D evaluation.
+    in its rows of cells, the others of that cell skip the search; the others of a wet cell reuse
+    its rows' index ranges (``ranges``, (nrows, 2) or larger, overwritten). A function of its
+    own, called once per chunk by :func:`pair_rates`: inlined there, numba's typing of the
+    parallel loop took 7 s longer on a cold start; called once per particle, the calls cost 13 %
+    of a 3D evaluation.
     """
     kernel_id = literally(kernel_id)
     dim = literally(dim)
     inv_h = real(h, 1.0) / h
     nrows = (2 * reach + 1) ** (dim - 1)
     dry_cell = -1
+    ranged_cell = -1
     for i in range(lo, hi):
         ar = real(h, 0.0)
         visc_max[i] = ar
         if wall_blocks and cell[i] != dry_cell and not (masked and passive[i]):
-            cc = cell_coords(cell[i], ncell, dim)
+            if cell[i] != ranged_cell:
+                ranged_cell = cell[i]
+                cc = cell_coords(ranged_cell, ncell, dim)
+                for row in range(nrows):
+                    ranges[row, 0], ranges[row, 1] = row_range(cc, row, ncell, dim, fluid_start,
+                                                               reach)
             wet = False
             for row in range(nrows):
-                j0, j1 = row_range(cc, row, ncell, dim, fluid_start, reach)
+                j0 = ranges[row, 0]
+                j1 = ranges[row, 1]
                 for j in range(np.uint64(j0), np.uint64(j1)):  # i's loads hoisted by the compiler
                     ar += wall_pair(kernel_id, dim, i, j, x, y, z, vx, vy, vz, mass, h, inv_h,
                                     kernel_alpha)
@@ -523,13 +532,17 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, state, grid, consts, 
     fields = (x, y, z, vx, vy, vz, rho, mass, volume, p_over_rho2, sound, sps)
     nchunks = (n + CHUNK - 1) // CHUNK
     for t in prange(nthreads):
+        # The index ranges of the rows of cells around the last cell searched: the particles of a
+        # cell are consecutive and share them (about 3 in 2D, 5 in 3D).
+        ranges = np.empty((2 * nrows, 2), dtype=np.int64)
         for chunk in range(t, nchunks, nthreads):
             lo = chunk * CHUNK
             hi = min(lo + CHUNK, n)
+            ranged_cell = -1
             if hi > n_fluid:  # the chunk's walls
                 wall_continuity_rates(kernel_id, dim, max(lo, n_fluid), hi, wall_blocks, x, y, z,
                                       vx, vy, vz, mass, cell, ncell, reach, fluid_start, h,
-                                      kernel_alpha, drho, visc_max, passive, masked)
+                                      kernel_alpha, drho, visc_max, passive, masked, ranges)
             for i in range(lo, min(hi, n_fluid)):
                 if masked and passive[i]:
                     drho[i] = 0.0
@@ -538,22 +551,27 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, state, grid, consts, 
                         acc[d, i] = 0.0
                     continue
                 own = (x[i], y[i], z[i], vx[i], vy[i], vz[i], rho[i], p_over_rho2[i], sound[i])
-                cc = cell_coords(cell[i], ncell, dim)
+                if cell[i] != ranged_cell:
+                    ranged_cell = cell[i]
+                    cc = cell_coords(ranged_cell, ncell, dim)
+                    for r in range(2 * nrows):
+                        ranges[r, 0], ranges[r, 1] = block_row_range(
+                            cc, r, nrows, ncell, dim, fluid_start, boundary_start, reach)
                 zero = real(h, 0.0)  # accumulators in the loop's precision
                 ar = zero
                 ax = zero
                 ay = zero
                 az = zero
                 vmax = zero
-                # The blocks' rows of cells as two loops, not neighbours.block_row_range: this
-                # is the measured hot path, and the fluid block's rows carry the diffusion term.
+                # The blocks' rows of cells as two loops, not one over all the ranges: the fluid
+                # block's rows carry the diffusion term.
                 for blk in range(2):
-                    start = fluid_start if blk == 0 else boundary_start
                     pair_consts = block_constants(blk, h, inv_h, kernel_alpha, eta2, support2,
                                                   two_h, half_alpha, half_beta, wall_factor,
                                                   minus_two_dhc0, hydrostatic_coef, nu0)
                     for row in range(nrows):
-                        j0, j1 = row_range(cc, row, ncell, dim, start, reach)
+                        j0 = ranges[blk * nrows + row, 0]
+                        j1 = ranges[blk * nrows + row, 1]
                         for j in range(np.uint64(j0), np.uint64(j1)):
                             ar, ax, ay, az, vmax = fluid_pair(
                                 kernel_id, viscosity_id, diffusion_id, dim, i, j, own, fields,
