@@ -173,3 +173,29 @@ def test_thread_ceiling_bodies_sum_what_they_say_on_any_thread_count():
         assert thread_ceiling._fma(a, threads, 3) == pytest.approx(want_fma, rel=1e-12)
     r = thread_ceiling.ratios(thread_ceiling._fma, 1, rounds=2, repeat=2, n=64)
     assert len(r) == 2 and all(x > 0 for x in r)
+
+
+def test_in_process_ab_exports_a_baseline_package_of_its_own(tmp_path):
+    """benchmarks/ab_in_process.py: the baseline revision's solver imports as a package of its own
+    (its modules from the export, not the tree's), and the rates' comparison tells identical from
+    different arrays."""
+    import importlib
+
+    import ab_in_process
+
+    if subprocess.run(["git", "-C", str(SUITE.parents[1]), "rev-parse", "HEAD"],
+                      capture_output=True).returncode:
+        pytest.skip("not a git checkout")
+    ab_in_process.export_baseline("HEAD", tmp_path)
+    sys.path.insert(0, str(tmp_path))
+    try:
+        scheme = importlib.import_module(f"{ab_in_process.BASELINE_NAME}.scheme")
+        assert Path(scheme.__file__).is_relative_to(tmp_path)
+        assert Path(sys.modules[f"{ab_in_process.BASELINE_NAME}.jit"].__file__).is_relative_to(tmp_path)
+    finally:
+        sys.path.remove(str(tmp_path))
+        for name in [m for m in sys.modules if m.split(".")[0] == ab_in_process.BASELINE_NAME]:
+            del sys.modules[name]
+    a = {"acc": np.array([1.0, -2.0])}
+    assert ab_in_process.difference(a, {"acc": a["acc"].copy()}) == "bit-identical"
+    assert "1.0e-01" in ab_in_process.difference(a, {"acc": np.array([1.0, -1.8])})
