@@ -101,13 +101,15 @@ def main(argv=None):
     ap.add_argument("--cases", nargs="*", default=list(CASES), choices=list(CASES))
     ap.add_argument("--precisions", nargs="*", default=["float64", "float32"])
     a = ap.parse_args(argv)
-    tree = {m: importlib.import_module(f"pysphysics.{m}") for m in ("assemble", "io.casefile", "jit")}
+    tree = {m: importlib.import_module(f"pysphysics.{m}")
+            for m in ("assemble", "io.casefile", "jit")}
     tree["jit"].set_threads(a.threads)
     rows = []
     with tempfile.TemporaryDirectory(prefix="ab_in_process_") as tmp:
         commit = export_baseline(a.baseline, Path(tmp))
         sys.path.insert(0, tmp)
-        base = {m: importlib.import_module(f"{BASELINE_NAME}.{m}") for m in ("assemble", "io.casefile")}
+        base = {m: importlib.import_module(f"{BASELINE_NAME}.{m}")
+                for m in ("assemble", "io.casefile")}
         print(f"baseline {a.baseline} ({commit}) against the working tree, {a.threads} thread(s), "
               f"{'steps' if a.step else 'rate evaluations'}, {a.rounds} alternating rounds")
         for name in a.cases:

@@ -135,12 +135,17 @@ class CudaBackend(Backend):
             a = self._work[name] = self._cuda.to_device(np.zeros(shape, dtype))
         return a
 
-    def _zeroed(self, name, size, dtype):
-        """A small device array of reductions, kept and set to zero for each use (no device
+    def _filled(self, name, values):
+        """A small device array kept between uses and set to ``values`` for each (no device
         allocation per step)."""
-        a = self._scratch(name, (size,), dtype)
-        a.copy_to_device(np.zeros(size, dtype))
+        values = np.ascontiguousarray(values)
+        a = self._scratch(name, values.shape, values.dtype)
+        a.copy_to_device(values)
         return a
+
+    def _zeroed(self, name, size, dtype):
+        """:meth:`_filled` with zeros: the step's reductions."""
+        return self._filled(name, np.zeros(size, dtype))
 
     def _launcher(self, kernel, size_arg):
         """A :class:`IntegrationKernels` entry: the CPU kernel's arguments (host handles and
@@ -310,10 +315,10 @@ class CudaBackend(Backend):
 
         p, k, s, bodies = sim.particles, self._k, self._sorter, sim.bodies
         n_bodies = len(bodies.bodies)
-        motions = self._cuda.to_device(np.array([b.motion_id for b in bodies.bodies],
-                                                dtype=np.int64))
-        centres = self._cuda.to_device(np.array([np.asarray(b.position, dtype=float)
-                                                 for b in bodies.bodies]))
+        motions = self._filled("body_motions",
+                               np.array([b.motion_id for b in bodies.bodies], dtype=np.int64))
+        centres = self._filled("body_centres", np.array(
+            [np.asarray(b.position, dtype=float) for b in bodies.bodies]))
         force = self._scratch("body_force", (p.dim, p.n), np.float64)
         sc = bodies.scheme
         kernel = k.body_force_kernel(sc.kernel_id, sc.viscosity_id, p.dim)

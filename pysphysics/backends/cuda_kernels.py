@@ -44,7 +44,7 @@ from numba.extending import overload
 
 from ..bodies import body_particle_force
 from ..boundaries.damping import relaxation
-from ..boundaries.mdbc import _fitted_wall_density
+from ..boundaries.mdbc import _fitted_wall_density, ghost_cell_of
 from ..eos import pressure_terms
 from ..filters import mls_particle, shepard_particle
 from ..guards import classify_particle
@@ -202,8 +202,9 @@ def mdbc_kernel(kernel_id: int, dim: int):
         ghost, ncell, origin = native(ghost), native(ncell), native(origin)
         fluid_start = native(fluid_start)
         for b in range(n_fluid + cuda.grid(1), rho.size, cuda.gridsize(1)):
-            rho[b] = _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ncell,
-                                          reach, origin, inv_cell, fluid_start, inv_h,
+            ghost_cell = ghost_cell_of(ghost, pid[b], origin, inv_cell, ncell, dim)
+            rho[b] = _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost,
+                                          ghost_cell, ncell, reach, fluid_start, inv_h,
                                           kernel_alpha, rho0, min_kernel_sum, min_fit_ratio, a,
                                           v)[0]
 
@@ -325,7 +326,8 @@ def body_force_kernel(kernel_id: int, viscosity_id: int, dim: int):
                motion_id, body_motions, h, kernel_alpha, eta2, half_alpha, half_beta, nu0,
                force):
         pos, vel, rho, mass = native(pos), native(vel), native(rho), native(mass)
-        p_over_rho2, sound, cell, ncell = native(p_over_rho2), native(sound), native(cell), native(ncell)
+        p_over_rho2, sound = native(p_over_rho2), native(sound)
+        cell, ncell = native(cell), native(ncell)
         fluid_start = native(fluid_start)
         for k in range(n_fluid + cuda.grid(1), rho.size, cuda.gridsize(1)):
             on_body = False

@@ -204,12 +204,22 @@ def hadamard_ratio(a, m):
 
 
 @njit(**INLINE)
-def _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ncell, reach, origin,
-                         inv_cell, fluid_start, inv_h, kernel_alpha, rho0, min_kernel_sum,
-                         min_fit_ratio, a, v):
+def ghost_cell_of(ghost, k, origin, inv_cell, ncell, dim):
+    """The cell of ghost point ``k`` (:func:`pysphysics.neighbours._cell_of`), -1 for a NaN ghost
+    (out of the fluid's reach), for every backend."""
+    if ghost[0, k] != ghost[0, k]:
+        return -1
+    return _cell_of(ghost, k, origin, inv_cell, ncell, dim)
+
+
+@njit(**INLINE)
+def _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ghost_cell, ncell, reach,
+                         fluid_start, inv_h, kernel_alpha, rho0, min_kernel_sum, min_fit_ratio,
+                         a, v):
     """The mDBC density of wall particle ``b`` (see :func:`mdbc_wall_density`) and whether any
     fluid particle is in the rows of cells around its ghost (False: the density is ``rho0``);
-    ``a`` and ``v`` are (dim + 1)^2 and dim + 1 work arrays, overwritten.
+    ``ghost_cell``: :func:`ghost_cell_of` its ghost; ``a`` and ``v`` are (dim + 1)^2 and dim + 1
+    work arrays, overwritten.
 
     The moments are summed here, not shared with the MLS filter's
     (:func:`pysphysics.filters.mls_density`): this fit sums x_j - x_g in units of h over the
@@ -218,13 +228,13 @@ def _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ncell, r
     Only the solve (:func:`pysphysics.linalg.solve_small`) is shared.
     """
     nrows = (2 * reach + 1) ** (dim - 1)
+    if ghost_cell < 0:  # a NaN ghost: out of the fluid's reach
+        return rho0, False
     k = pid[b]
     gx = ghost[0, k]
-    if gx != gx:  # NaN: out of the fluid's reach
-        return rho0, False
     gy = ghost[1, k]
     gz = ghost[dim - 1, k]
-    cc = cell_coords(_cell_of(ghost, k, origin, inv_cell, ncell, dim), ncell, dim)
+    cc = cell_coords(ghost_cell, ncell, dim)
     # moments of the kernel-weighted linear fit, positions in units of h
     s0 = 0.0
     sx = 0.0
@@ -332,15 +342,12 @@ def mdbc_wall_density(kernel_id, dim, pos, rho, mass, pid, ghost, n_fluid, nthre
             for b in range(lo, min(lo + CHUNK, n)):
                 if masked and passive[b]:
                     continue
-                k = pid[b]
-                ghost_cell = -2  # NaN: _fitted_wall_density returns rho0 at once
-                if ghost[0, k] == ghost[0, k]:
-                    ghost_cell = _cell_of(ghost, k, origin, inv_cell, ncell, dim)
-                if ghost_cell == dry_cell:
+                ghost_cell = ghost_cell_of(ghost, pid[b], origin, inv_cell, ncell, dim)
+                if ghost_cell == dry_cell:  # also a NaN ghost (-1): rho0, as the fit gives it
                     rho[b] = rho0
                     continue
                 rho[b], wet = _fitted_wall_density(
-                    kernel_id, dim, b, pos, rho, mass, pid, ghost, ncell, reach, origin, inv_cell,
+                    kernel_id, dim, b, pos, rho, mass, pid, ghost, ghost_cell, ncell, reach,
                     fluid_start, inv_h, kernel_alpha, rho0, min_kernel_sum, min_fit_ratio, a, v)
                 if not wet and ghost_cell >= 0:
                     dry_cell = ghost_cell
