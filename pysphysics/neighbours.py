@@ -92,6 +92,20 @@ def row_range(cc, row, ncell, dim, start, reach):
 
 
 @njit(**INLINE)
+def separation(pos, xi, yi, zi, j, dim):
+    """r_ij = r_i - r_j and r_ij^2 in float64 for the passes over neighbours that read float64
+    positions (``dy`` = 0 in 2D; ``yi`` is not read there): ``(dx, dy, dz, r2)``."""
+    dx = xi - pos[0, j]
+    dz = zi - pos[dim - 1, j]
+    r2 = dx * dx + dz * dz
+    dy = 0.0
+    if dim == 3:
+        dy = yi - pos[1, j]
+        r2 += dy * dy
+    return dx, dy, dz, r2
+
+
+@njit(**INLINE)
 def block_row_range(cc, row, nrows, ncell, dim, fluid_start, boundary_start, reach):
     """Index range ``(j0, j1)`` of row ``row`` of a gather over both blocks: rows ``0..nrows-1``
     are the fluid block's rows of cells around ``cc`` (:func:`row_range` with ``fluid_start``),

@@ -29,12 +29,13 @@ import numpy as np
 from numba import get_num_threads, literally, njit, prange
 
 from .filters import DENSITY_FILTERS
+from .gradients import renormalised_density_gradients
 from .jit import CHUNK, INLINE, PARALLEL, SERIAL, Specialised, fmax, real
 from .kernels import KERNELS, kernel_gradient, kernel_normalisation, support_radius
 from .neighbours import block_row_range, cell_coords, row_range
 from .registry import Method, Registry
 from .sps import sps_stress_pass
-from .terms import (ARTIFICIAL_VISCOSITY, DENSITY_DIFFUSIONS, FOURTAKAS, LAMINAR_SPS,
+from .terms import (ANTUONO, ARTIFICIAL_VISCOSITY, DENSITY_DIFFUSIONS, FOURTAKAS, LAMINAR_SPS,
                     LAMINAR_VISCOSITY, NO_DIFFUSION, NO_VISCOSITY, VISCOSITIES,
                     artificial_viscosity, continuity_term, density_diffusion, laminar_viscosity,
                     pair_reciprocals, pressure_term)
@@ -53,6 +54,8 @@ class PairState(NamedTuple):
     p_over_rho2: np.ndarray  # (n,) P/rho^2 from the equation of state
     sound: np.ndarray  # (n,) speed of sound c (m/s)
     sps: np.ndarray  # (6, n) SPS stress tau/rho^2 (laminar_sps only, else a placeholder)
+    #: (dim, n) renormalised density gradients (Antuono diffusion only, else a placeholder)
+    grad_rho: np.ndarray
     n_fluid: int  # particles 0..n_fluid-1 are fluid, the rest walls
     #: (n,) uint8, 1 for a particle whose rates are not evaluated (0 written): a parallel run's
     #: halo copies, whose owners evaluate them; size 0: every particle's
@@ -206,6 +209,10 @@ class Scheme:
         return Specialised(fn, self.kernel_id, self.dim)
 
     @cached_property
+    def _gradient_pass(self):
+        return Specialised(renormalised_density_gradients, self.kernel_id, self.dim)
+
+    @cached_property
     def _sps_pass(self):
         return Specialised(sps_stress_pass, self.kernel_id, self.dim)
 
@@ -233,14 +240,18 @@ class Scheme:
     def work_bytes(self, n: int, n_fluid: int, dim: int) -> int:
         """Bytes of the work arrays the rates and the filter hold for ``n`` particles (what
         ``_work`` holds once they have run): the SPS stress, m/rho for density diffusion, the
-        filtered density and, for a float32 loop, the float32 copies of the inputs and rates."""
+        Antuono diffusion's density gradients, the filtered density and, for a float32 loop, the
+        float32 copies of the inputs and rates."""
         sps = 6 * n if self.viscosity == "laminar_sps" else 0  # in the loop's precision
         volume = n if self.diffusion != "none" else 0  # m/rho, in the loop's precision
+        # float64 gradients and m/rho, and a float32 copy of the gradients
+        gradient = dim * n if self.diffusion == "antuono" else 0
         total = 8 * n_fluid if self.density_filter != "none" else 0
+        total += 8 * (gradient + (n if gradient else 0))
         if self.precision == "float32":
-            # positions, vel, rho, mass, p/rho^2, c, m/rho, the SPS stress, gravity in;
-            # d rho/dt, acceleration, viscous maximum out
-            total += 4 * ((3 * dim + 6) * n + volume + sps + dim)
+            # positions, vel, rho, mass, p/rho^2, c, m/rho, the SPS stress, the gradients,
+            # gravity in; d rho/dt, acceleration, viscous maximum out
+            total += 4 * ((3 * dim + 6) * n + volume + sps + gradient + dim)
         else:
             total += 8 * (volume + sps)
         return total
@@ -266,6 +277,17 @@ class Scheme:
                        self.smagorinsky, self.blin, out)
         return out
 
+    def density_gradients(self, particles, cells):
+        """The fluid's renormalised density gradients (:mod:`pysphysics.gradients`), (dim, n)
+        float64, zero for walls: what the Antuono diffusion reads."""
+        out = self._array("grad_rho", (particles.dim, particles.n))
+        volume = np.divide(particles.mass, particles.rho,
+                           out=self._array("volume64", (particles.n,)))
+        self._gradient_pass(particles.pos, particles.rho, volume, particles.n_fluid, cells.cell,
+                            cells.ncell, cells.reach, cells.fluid_start, self.h,
+                            self.kernel_alpha, out, get_num_threads())
+        return out
+
     def rates(self, particles, cells, p_over_rho2, sound, drho, acc, visc_max, gravity,
               passive=None):
         """Evaluate d rho/dt (all particles) and d v/dt (fluid) into ``drho`` and ``acc``;
@@ -277,10 +299,13 @@ class Scheme:
         if self.diffusion != "none":  # m/rho in the loop's precision, read by diffusion only
             volume = np.divide(particles.mass, particles.rho, casting="same_kind",
                                out=self._array("volume", (particles.n,), volume.dtype))
+        grad_rho = (self.density_gradients(particles, cells) if self.diffusion == "antuono"
+                    else _NO_GRADIENT[self.precision])
         passive = _NO_PASSIVE if passive is None else passive
         if self.precision == "float64":
             self._loop(PairState(particles.pos, particles.vel, particles.rho, particles.mass,
-                                 volume, p_over_rho2, sound, sps, particles.n_fluid, passive),
+                                 volume, p_over_rho2, sound, sps, grad_rho, particles.n_fluid,
+                                 passive),
                        grid, PairConstants(*fixed, gravity), PairRates(drho, acc, visc_max),
                        nthreads)
             return
@@ -300,7 +325,12 @@ class Scheme:
         outs = [self._array("drho32", (n,), f), self._array("acc32", (dim, n), f),
                 self._array("vmax32", (n,), f)]
         vel, rho, mass, pr2, c, g32 = ins
-        state = PairState(pos32, vel, rho, mass, volume, pr2, c, sps, particles.n_fluid, passive)
+        if self.diffusion == "antuono":
+            grad32 = self._array("grad32", grad_rho.shape, f)
+            np.copyto(grad32, grad_rho, casting="same_kind")
+            grad_rho = grad32
+        state = PairState(pos32, vel, rho, mass, volume, pr2, c, sps, grad_rho,
+                          particles.n_fluid, passive)
         self._loop(state, grid, PairConstants(*fixed, g32), PairRates(*outs), nthreads)
         for dst, src in zip((drho, acc, visc_max), outs):
             np.copyto(dst, src)
@@ -333,14 +363,15 @@ def fluid_pair(kernel_id, viscosity_id, diffusion_id, dim, i, j, own, fields, co
     the CUDA kernel call it per pair.
 
     ``own`` = i's fields, hoisted: (x, y, z, vx, vy, vz, rho, P/rho^2, c); ``fields`` = the
-    arrays j is read from: (x, y, z, vx, vy, vz, rho, mass, m/rho, P/rho^2, c, SPS tau/rho^2);
+    arrays j is read from: (x, y, z, vx, vy, vz, rho, mass, m/rho, P/rho^2, c, SPS tau/rho^2,
+    renormalised density gradients (dim, n), read by the Antuono diffusion only);
     ``consts`` = (h, 1/h, kernel alpha, eta^2, support^2, 2h, ha, hb, dd, Fourtakas (a, b),
     nu0) with ``ha, hb`` = alpha/2, beta/2 (times the wall factor for wall neighbours) and
     ``dd`` = -2 delta h c0 (0 for wall neighbours: diffusion acts between fluid particles only).
     Grouped in tuples because a call of over 30 arguments is compiled as a ``*args`` call, which
     numba does not inline."""
     xi, yi, zi, vxi, vyi, vzi, rhoi, pri, ci = own
-    x, y, z, vx, vy, vz, rho, mass, volume, p_over_rho2, sound, sps = fields
+    x, y, z, vx, vy, vz, rho, mass, volume, p_over_rho2, sound, sps, grad_rho = fields
     h, inv_h, kernel_alpha, eta2, support2, two_h, ha, hb, dd, hydrostatic_coef, nu0 = consts
     ar, ax, ay, az, vmax = sums
     dx, dy, dz, r2 = _separation(xi, yi, zi, x, y, z, j, dim, h)
@@ -369,8 +400,15 @@ def fluid_pair(kernel_id, viscosity_id, diffusion_id, dim, i, j, own, fields, co
     mf = mj * f
     ar += continuity_term(mf, vdotr)
     if diffusion_id != NO_DIFFUSION:
+        linear_part = zero
+        if diffusion_id == ANTUONO:  # (<grad rho>_i + <grad rho>_j) . r_ij / 2
+            linear_part = (grad_rho[0, i] + grad_rho[0, j]) * dx
+            linear_part += (grad_rho[dim - 1, i] + grad_rho[dim - 1, j]) * dz
+            if dim == 3:
+                linear_part += (grad_rho[1, i] + grad_rho[1, j]) * dy
+            linear_part *= real(h, 0.5)
         ar += density_diffusion(rhoi, rhoj, volume[j], f, r2, inv_r2e, dz, dd, hydrostatic_coef,
-                                diffusion_id == FOURTAKAS)
+                                diffusion_id == FOURTAKAS, diffusion_id == ANTUONO, linear_part)
     coef = pressure_term(pri, p_over_rho2[j])
     if viscosity_id == ARTIFICIAL_VISCOSITY:
         coef += artificial_viscosity(w, inv_rho_sum, two_h, ci, sound[j], ha, hb)
@@ -529,7 +567,7 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, state, grid, consts, 
     # (light; dry walls almost free), whatever the fluid's share and wherever the work is. On 2
     # threads a 3D dam-break step (11 % fluid) took 0.68x the time of halves interleaved (one
     # thread had all the fluid), a 2D one 0.97x; 1 thread 1-2 % slower (benchmarks/NOTES.md).
-    fields = (x, y, z, vx, vy, vz, rho, mass, volume, p_over_rho2, sound, sps)
+    fields = (x, y, z, vx, vy, vz, rho, mass, volume, p_over_rho2, sound, sps, state.grad_rho)
     nchunks = (n + CHUNK - 1) // CHUNK
     for t in prange(nthreads):
         # The index ranges of the rows of cells around the last cell searched: the particles of a
@@ -596,3 +634,5 @@ PRECISIONS = Registry(
 #: placeholder argument when the SPS term is not in the loop
 _NO_SPS = {m.name: np.zeros((6, 1), m.data["dtype"]) for m in PRECISIONS}
 _NO_VOLUME = {m.name: np.zeros(1, m.data["dtype"]) for m in PRECISIONS}  # m/rho, no diffusion
+#: placeholder when the Antuono diffusion is not in the loop (its gradients are not read)
+_NO_GRADIENT = {m.name: np.zeros((3, 1), m.data["dtype"]) for m in PRECISIONS}

@@ -17,7 +17,7 @@ from numba import literally, njit, prange
 
 from .jit import INLINE, PARALLEL
 from .kernels import kernel_gradient
-from .neighbours import block_row_range, cell_coords
+from .neighbours import block_row_range, cell_coords, separation
 from .terms import sps_stress_over_rho
 
 
@@ -37,13 +37,7 @@ def sps_particle(kernel_id, dim, i, pos, vel, rho, mass, cell, ncell, reach, flu
     for row in range(2 * nrows):
         j0, j1 = block_row_range(cc, row, nrows, ncell, dim, fluid_start, boundary_start, reach)
         for j in range(np.uint64(j0), np.uint64(j1)):
-            dx = xi - pos[0, j]
-            dz = zi - pos[dim - 1, j]
-            r2 = dx * dx + dz * dz
-            dy = 0.0
-            if dim == 3:
-                dy = yi - pos[1, j]
-                r2 += dy * dy
+            dx, dy, dz, r2 = separation(pos, xi, yi, zi, j, dim)
             f = kernel_gradient(kernel_id, math.sqrt(r2) * inv_h, kernel_alpha, h)
             vf = mass[j] / rho[j] * f
             dux = vf * (vel[0, j] - vel[0, i])

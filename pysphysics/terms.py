@@ -152,6 +152,7 @@ def sps_stress_over_rho(gxx, gxz, gzx, gzz, gxy, gyx, gyy, gyz, gzy, dim, delta,
 NO_DIFFUSION = 0
 MOLTENI_COLAGROSSI = 1
 FOURTAKAS = 2
+ANTUONO = 3
 
 _DELTA = Parameter("delta", float, 0.1, "-", "diffusion coefficient delta", {"ge": 0.0, "le": 1.0})
 
@@ -166,13 +167,19 @@ DENSITY_DIFFUSIONS = Registry(
                "[physics.molteni_colagrossi]", code=MOLTENI_COLAGROSSI, parameters=(_DELTA,),
                table_doc='Parameters of density_diffusion = "molteni_colagrossi" (Molteni & '
                "Colagrossi 2009)."),
+        Method("antuono", "Antuono et al. (2010) delta-SPH: the linear part of the density "
+               "field (renormalised gradients, one more pass over the fluid's neighbours) taken "
+               "out, so the term is second order everywhere, at a free surface too, where the "
+               "other two act on a wave's pressure field at first order; see [physics.antuono]",
+               code=ANTUONO, parameters=(_DELTA,),
+               table_doc='Parameters of density_diffusion = "antuono" (Antuono et al. 2010).'),
         Method("none", "no diffusion", code=NO_DIFFUSION),
     ])
 
 
 @njit(**INLINE)
 def density_diffusion(rho_i, rho_j, v_j, f, r2, inv_r2e, dz, minus_two_delta_h_c0, hydrostatic_coef,
-                      fourtakas):
+                      fourtakas, antuono, linear_part):
     """delta-SPH density diffusion, fluid-fluid pairs: the term added to d rho_i/dt.
 
     Molteni & Colagrossi (2009, CPC 180, 861):
@@ -190,8 +197,19 @@ def density_diffusion(rho_i, rho_j, v_j, f, r2, inv_r2e, dz, minus_two_delta_h_c
     ``Scheme.hydrostatic_coefficients``); ``v_j`` = m_j/rho_j (precomputed per particle: a load
     instead of a division per pair), ``inv_r2e`` = 1/(r^2 + eta^2) and ``minus_two_delta_h_c0``
     = -2 delta h c0 (0 for pairs the term skips).
+
+    Antuono et al. (2010, CPC 181, 532) take the linear part of the field out of psi instead:
+        psi_ij = 2 (rho_j - rho_i) r_ji / r_ij^2 - (<grad rho>^L_i + <grad rho>^L_j),
+    <grad rho>^L the renormalised gradients (:mod:`pysphysics.gradients`), so psi vanishes for
+    a linear field even where the kernel's support is cut by a free surface. There Molteni &
+    Colagrossi's term is first order, delta c0 d rho/dn whatever h (the sum of r_ji (r_ji . grad
+    W)/r^2 no longer cancels), and it damps a wave's dynamic pressure at every resolution
+    (docs/waves.md, "The standing wave"). With ``antuono``, ``linear_part`` =
+    (<grad rho>_i + <grad rho>_j) . r_ij / 2: psi_ij . grad_i W_ij = -2 F (drho + linear_part).
     """
     drho = rho_j - rho_i
     if fourtakas:
         drho -= dz * (hydrostatic_coef[0] + hydrostatic_coef[1] * dz)
+    if antuono:  # both parts under the same r^2/(r^2 + eta^2): a linear field gives 0
+        return minus_two_delta_h_c0 * (drho + linear_part) * (f * v_j) * (r2 * inv_r2e)
     return minus_two_delta_h_c0 * drho * (f * v_j) * (r2 * inv_r2e)

@@ -63,6 +63,12 @@ def rates(pos, vel, rho, mass, pressure, sound, n_fluid, h, kernel, alpha, beta,
             zij = pos[:, None, -1] - pos[None, :, -1]
             drho_ji = drho_ji - rho0 * ((1 + rho0 * g * zij / (rho0 * c0**2 / 7.0)) ** (1 / 7.0) - 1)
         psi = 2 * drho_ji[:, :, None] * (-rij) / (r**2 + eta2)[:, :, None]
+        if diffusion == "antuono":
+            # Antuono et al. (2010): psi less the renormalised gradients of both particles, each
+            # with r^2/(r^2 + eta^2) as the loop has it, so that a linear field gives 0
+            g_l = renormalised_gradients(pos, rho, mass, n_fluid, h, kernel)
+            lin = (g_l[:, None, :] + g_l[None, :, :]) * (r**2 / (r**2 + eta2))[:, :, None]
+            psi = psi - lin
         term = delta * h * c0 * np.sum(psi * grad, axis=2) * (mass / rho)[None, :]
         ff = is_fluid[:, None] & is_fluid[None, :] & use
         drho = drho + np.sum(np.where(ff, term, 0.0), axis=1)
@@ -85,6 +91,25 @@ def rates(pos, vel, rho, mass, pressure, sound, n_fluid, h, kernel, alpha, beta,
         acc = acc + np.sum(np.where(use[:, :, None], term, 0.0), axis=1)
     acc = acc + np.asarray(gravity)[None, :]
     return drho, acc[:n_fluid]
+
+
+def renormalised_gradients(pos, rho, mass, n_fluid, h, kernel, min_ratio=0.05):
+    """<grad rho>^L_i = L_i sum_j (rho_j - rho_i) grad_i W_ij V_j over the fluid, L_i^-1 =
+    sum_j (r_j - r_i) (x) grad_i W_ij V_j; zero for walls and where det(L^-1) < min_ratio times
+    the product of its diagonal. (n, dim)."""
+    n, dim = pos.shape
+    out = np.zeros((n, dim))
+    fl = slice(0, n_fluid)
+    for i in range(n_fluid):
+        rij = pos[i] - pos[fl]
+        f = gradient_factor(kernel, np.linalg.norm(rij, axis=1), h, dim)
+        v = mass[fl] / rho[fl]
+        grad = f[:, None] * rij
+        m = np.einsum("ja,jb->ab", -rij, grad * v[:, None])
+        b = np.sum((rho[fl] - rho[i])[:, None] * grad * v[:, None], axis=0)
+        if np.prod(np.diag(m)) > 0 and np.linalg.det(m) >= min_ratio * np.prod(np.diag(m)):
+            out[i] = np.linalg.solve(m, b)
+    return out
 
 
 def viscous_maximum(pos, vel, n_fluid, h, radius):

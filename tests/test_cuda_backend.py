@@ -242,11 +242,17 @@ def test_non_finite_rates_on_the_device_are_caught(repo):
 
 
 def test_what_the_device_does_not_run_is_refused(repo):
-    """Halo copies of a parallel run (the distributed backend wraps the cpu's only)."""
+    """Halo copies of a parallel run (the distributed backend wraps the cpu's only) and the
+    Antuono diffusion."""
     setup = build(load_case(repo / "cases" / "dambreak_2d.toml", TINY_2D))
     sim = setup.simulation
     sim.passive = np.zeros(sim.particles.n, dtype=np.uint8)
     with pytest.raises(BackendUnavailable, match="MPI"):
+        dataclasses.replace(sim, backend=cuda_backend.CudaBackend())
+    # the Antuono diffusion's gradient pass is the cpu's only, so far
+    sim = build(load_case(repo / "cases" / "dambreak_2d.toml",
+                          TINY_2D + ["physics.density_diffusion=antuono"])).simulation
+    with pytest.raises(BackendUnavailable, match="antuono"):
         dataclasses.replace(sim, backend=cuda_backend.CudaBackend())
 
 

@@ -113,10 +113,11 @@ def runs(tmp_path_factory):
     pysphysics([*common3, "--out", base / "ranks2_3d"], ranks=2)
     out["serial3"], out["ranks2_3d"] = base / "serial3", base / "ranks2_3d"
     # the passes that read neighbours besides the pair loop: mDBC's wall pass, the Shepard
-    # filter, the SPS stress (a halo two supports wide)
+    # filter, the SPS stress and the Antuono diffusion's density gradients (a halo two
+    # supports wide)
     passes = [CASE_2D, "--set", "resolution.dx=0.05", "--set", "boundaries.model=mdbc",
               "--set", "physics.density_filter=shepard", "--set", "physics.viscosity=laminar_sps",
-              "--end-time", "0.2"]
+              "--set", "physics.density_diffusion=antuono", "--end-time", "0.2"]
     pysphysics([*passes, "--out", base / "serial_passes"])
     pysphysics([*passes, "--out", base / "ranks2_passes"], ranks=2)
     out["serial_passes"], out["ranks2_passes"] = base / "serial_passes", base / "ranks2_passes"
@@ -191,7 +192,7 @@ def test_3d_dam_break_on_two_ranks_matches_the_serial_run(runs):
 def test_wall_passes_filter_and_sps_on_two_ranks_match_the_serial_run(runs):
     assert_same_state(runs["serial_passes"], runs["ranks2_passes"],
                       _initial_positions(CASE_2D, 0.05))
-    # two supports (2h = 0.17 m) and the skin (0.3 supports): the SPS pass
+    # two supports (2h = 0.17 m) and the skin (0.3 supports): the SPS and gradient passes
     assert "halo 0.391 m wide" in _log(runs["ranks2_passes"])
 
 

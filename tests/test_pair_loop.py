@@ -16,7 +16,8 @@ from test_neighbours import pressure_state, random_set
 @pytest.mark.parametrize("dim,kernel,diffusion", [
     (2, "wendland_c2", "none"), (2, "cubic_spline", "molteni_colagrossi"),
     (2, "wendland_c2", "fourtakas"), (3, "wendland_c2", "fourtakas"),
-    (2, "quintic_spline", "fourtakas")])
+    (2, "quintic_spline", "fourtakas"), (2, "wendland_c2", "antuono"),
+    (3, "wendland_c2", "antuono")])
 def test_pair_loop_equals_naive_rates(dim, kernel, diffusion):
     ps = random_set(dim, 300 if dim == 2 else 500, 120, seed=10 + dim)
     h = 0.06 if dim == 2 else 0.09

@@ -11,7 +11,8 @@ the guards' counts); the host arrays are made current by :meth:`CudaBackend.to_h
 step loop calls at output times, for gauges, checkpoints and failures (the seam's rules,
 :mod:`pysphysics.backends`).
 
-Refused (:func:`unsupported`, exit 2): a run over several MPI ranks. Two checks read state on
+Refused (:func:`unsupported`, exit 2): a run over several MPI ranks, and the Antuono density
+diffusion (its gradient pass is not on the device yet). Two checks read state on
 the host after every step: the floating bodies' (their particles' positions and motion ids are
 copied back; their loads are summed on the device, :meth:`CudaBackend.body_loads`) and a moving
 tank's guards, which work in the tank's frame (:class:`pysphysics.guards.Guards`: the whole
@@ -79,6 +80,8 @@ def unsupported(sim) -> list[str]:
     out = []
     if sim.passive is not None:
         out.append("several MPI ranks")
+    if sim.scheme.diffusion == "antuono":
+        out.append('physics.density_diffusion = "antuono" (its gradient pass is CPU only so far)')
     return out
 
 

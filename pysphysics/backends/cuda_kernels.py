@@ -131,7 +131,9 @@ def pair_kernel(kernel_id: int, viscosity_id: int, diffusion_id: int, dim: int):
         vx = vel[0]
         vy = vel[1]
         vz = vel[dim - 1]
-        fields = (x, y, z, vx, vy, vz, rho, mass, volume, p_over_rho2, sound, sps)
+        # the last: the Antuono diffusion's gradients, which this kernel is not built for
+        # (unsupported), a placeholder of their type
+        fields = (x, y, z, vx, vy, vz, rho, mass, volume, p_over_rho2, sound, sps, sps)
         masked = passive.size > 0
         for i in range(cuda.grid(1), rho.size, cuda.gridsize(1)):
             flagged = masked and passive[i] != 0
@@ -567,6 +569,8 @@ def ptx_signatures(dim: int, real_type, kernels=None) -> list:
             if visc == "laminar_sps":
                 continue  # the SPS stress pass is not on the device yet (CudaBackend.unsupported)
             for diff in DENSITY_DIFFUSIONS.names:
+                if diff == "antuono":
+                    continue  # its gradient pass is not on the device yet (unsupported)
                 fn = pair_kernel(KERNELS.code(k), VISCOSITIES.code(visc),
                                  DENSITY_DIFFUSIONS.code(diff), dim)
                 out.append((fn.py_func, (v2, r2, r1, r1, r1, r1, r1, r2, i8, u1[:], i8[:], i8[:],

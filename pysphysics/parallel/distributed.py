@@ -419,13 +419,14 @@ class DistributedBackend(Backend):
 
 
 def halo_width(sim) -> tuple[float, float]:
-    """``(width, skin)`` of the halo: the kernel's reach, twice with the SPS stress pass, plus
-    the skin (module docstring), in metres."""
+    """``(width, skin)`` of the halo: the kernel's reach, twice with a pass before the pair
+    loop that reads the neighbours (the SPS stress, the Antuono diffusion's density gradients),
+    plus the skin (module docstring), in metres."""
     from ..kernels import support_radius
 
     scheme = sim.scheme
     support = support_radius(scheme.kernel) * scheme.h
-    passes = 2 if scheme.viscosity == "laminar_sps" else 1
+    passes = 2 if scheme.viscosity == "laminar_sps" or scheme.diffusion == "antuono" else 1
     return support * (passes + HALO_SKIN), support * HALO_SKIN
 
 
