@@ -98,6 +98,8 @@ CONFIGS = {
     "predictor-corrector, quintic": ["time.integrator=predictor_corrector",
                                      "physics.kernel=quintic_spline"],
     "mDBC walls": ["boundaries.model=mdbc"],
+    # the renormalised density gradients' kernel and the pair loop that reads them
+    "Antuono diffusion": ["physics.density_diffusion=antuono"],
     "SPS, Shepard filter": ["physics.viscosity=laminar_sps", "physics.density_filter=shepard",
                             "physics.shepard.every=2"],
     "MLS filter": ["physics.density_filter=mls", "physics.mls.every=1"],
@@ -119,7 +121,8 @@ MOVING = {
 #: configuration compiles the shared functions for the CPU again, 20-45 s from an empty cache):
 #: the other integrators' updates, the other kernels, SPS, the filters, a rotating paddle, a
 #: moving tank. The default suite keeps the symplectic scheme with artificial viscosity and
-#: Fourtakas diffusion, laminar viscosity with Molteni-Colagrossi under leapfrog, mDBC, float32,
+#: Fourtakas diffusion, laminar viscosity with Molteni-Colagrossi under leapfrog, Antuono's
+#: diffusion, mDBC, float32,
 #: 3D, a piston with its damping zone and a floating body.
 SLOW = {"predictor-corrector, quintic", "MLS filter", "flap", "sloshing tank",
         "SPS, Shepard filter", "verlet, inviscid, no diffusion, cubic"}
@@ -242,17 +245,11 @@ def test_non_finite_rates_on_the_device_are_caught(repo):
 
 
 def test_what_the_device_does_not_run_is_refused(repo):
-    """Halo copies of a parallel run (the distributed backend wraps the cpu's only) and the
-    Antuono diffusion."""
+    """Halo copies of a parallel run (the distributed backend wraps the cpu's only)."""
     setup = build(load_case(repo / "cases" / "dambreak_2d.toml", TINY_2D))
     sim = setup.simulation
     sim.passive = np.zeros(sim.particles.n, dtype=np.uint8)
     with pytest.raises(BackendUnavailable, match="MPI"):
-        dataclasses.replace(sim, backend=cuda_backend.CudaBackend())
-    # the Antuono diffusion's gradient pass is the cpu's only, so far
-    sim = build(load_case(repo / "cases" / "dambreak_2d.toml",
-                          TINY_2D + ["physics.density_diffusion=antuono"])).simulation
-    with pytest.raises(BackendUnavailable, match="antuono"):
         dataclasses.replace(sim, backend=cuda_backend.CudaBackend())
 
 

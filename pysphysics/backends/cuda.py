@@ -11,8 +11,7 @@ the guards' counts); the host arrays are made current by :meth:`CudaBackend.to_h
 step loop calls at output times, for gauges, checkpoints and failures (the seam's rules,
 :mod:`pysphysics.backends`).
 
-Refused (:func:`unsupported`, exit 2): a run over several MPI ranks, and the Antuono density
-diffusion (its gradient pass is not on the device yet). Two checks read state on
+Refused (:func:`unsupported`, exit 2): a run over several MPI ranks. Two checks read state on
 the host after every step: the floating bodies' (their particles' positions and motion ids are
 copied back; their loads are summed on the device, :meth:`CudaBackend.body_loads`) and a moving
 tank's guards, which work in the tank's frame (:class:`pysphysics.guards.Guards`: the whole
@@ -80,8 +79,6 @@ def unsupported(sim) -> list[str]:
     out = []
     if sim.passive is not None:
         out.append("several MPI ranks")
-    if sim.scheme.diffusion == "antuono":
-        out.append('physics.density_diffusion = "antuono" (its gradient pass is CPU only so far)')
     return out
 
 
@@ -287,6 +284,17 @@ class CudaBackend(Backend):
             sps = self._in_precision("sps32", sps, real)
         else:
             sps = self._scratch("no_sps", (6, 1), real)
+        if scheme.diffusion == "antuono":
+            s = self._sorter
+            volume64 = self._scratch("volume64", (n,), np.float64)
+            k.volume_kernel[k.launch(n)](self.dev(p.mass), self.dev(p.rho), volume64)
+            grad_rho = self._scratch("grad_rho", (dim, n), np.float64)
+            k.gradient_kernel(scheme.kernel_id, dim)[k.launch(n)](
+                self.dev(p.pos), self.dev(p.rho), volume64, p.n_fluid, s.cell, s.ncell, s.reach,
+                s.fluid_start, scheme.h, scheme.kernel_alpha, grad_rho)
+            grad_rho = self._in_precision("grad32", grad_rho, real)
+        else:
+            grad_rho = self._scratch("no_grad", (dim, 1), real)
         passive = self._scratch("no_passive", (0,), np.uint8)
         gravity = self._gravity(sim.gravity, real)
         outs64 = (self.dev(sim.drho), self.dev(sim.acc), self.dev(sim.visc_max))
@@ -298,7 +306,8 @@ class CudaBackend(Backend):
         s = self._sorter
         kernel = k.pair_kernel(scheme.kernel_id, scheme.viscosity_id, scheme.diffusion_id, dim)
         kernel[k.launch(n)](
-            self.dev(p.pos), vel, rho, mass, volume, pr2, sound, sps, p.n_fluid, passive, s.cell,
+            self.dev(p.pos), vel, rho, mass, volume, pr2, sound, sps, grad_rho, p.n_fluid, passive,
+            s.cell,
             s.ncell, s.reach, s.fluid_start, s.boundary_start, h, kernel_alpha, eta2,
             real(support) * real(support), alpha, beta, wall_factor, nu0, delta_h_c0,
             hydrostatic_coef, wall_blocks, gravity, *outs)

@@ -47,6 +47,7 @@ from ..boundaries.damping import relaxation
 from ..boundaries.mdbc import _fitted_wall_density, ghost_cell_of
 from ..eos import pressure_terms
 from ..filters import mls_particle, shepard_particle
+from ..gradients import density_gradient_particle
 from ..guards import classify_particle
 from ..integrators import (
     corrected_density,
@@ -109,13 +110,13 @@ def pair_kernel(kernel_id: int, viscosity_id: int, diffusion_id: int, dim: int):
     constants_of = block_constants.py_func if SIMULATED else block_constants
 
     @cuda.jit(fastmath=True)
-    def kernel(pos, vel, rho, mass, volume, p_over_rho2, sound, sps, n_fluid, passive, cell, ncell,
-               reach, fluid_start, boundary_start, h, kernel_alpha, eta2, support2, visc_alpha,
-               visc_beta, wall_factor, nu0, delta_h_c0, hydrostatic_coef, wall_blocks, gravity,
-               drho, acc, visc_max):
+    def kernel(pos, vel, rho, mass, volume, p_over_rho2, sound, sps, grad_rho, n_fluid, passive,
+               cell, ncell, reach, fluid_start, boundary_start, h, kernel_alpha, eta2, support2,
+               visc_alpha, visc_beta, wall_factor, nu0, delta_h_c0, hydrostatic_coef,
+               wall_blocks, gravity, drho, acc, visc_max):
         pos, vel, rho, mass = native(pos), native(vel), native(rho), native(mass)
         volume, p_over_rho2 = native(volume), native(p_over_rho2)
-        sound, sps = native(sound), native(sps)
+        sound, sps, grad_rho = native(sound), native(sps), native(grad_rho)
         cell, ncell = native(cell), native(ncell)
         fluid_start, boundary_start = native(fluid_start), native(boundary_start)
         zero = real(h, 0.0)
@@ -131,9 +132,7 @@ def pair_kernel(kernel_id: int, viscosity_id: int, diffusion_id: int, dim: int):
         vx = vel[0]
         vy = vel[1]
         vz = vel[dim - 1]
-        # the last: the Antuono diffusion's gradients, which this kernel is not built for
-        # (unsupported), a placeholder of their type
-        fields = (x, y, z, vx, vy, vz, rho, mass, volume, p_over_rho2, sound, sps, sps)
+        fields = (x, y, z, vx, vy, vz, rho, mass, volume, p_over_rho2, sound, sps, grad_rho)
         masked = passive.size > 0
         for i in range(cuda.grid(1), rho.size, cuda.gridsize(1)):
             flagged = masked and passive[i] != 0
@@ -263,6 +262,42 @@ def filter_kernel(name: str, kernel_id: int, dim: int):
             else:
                 out[i] = shepard_particle(kernel_id, dim, i, pos, rho, mass, cell, ncell, reach,
                                           fluid_start, boundary_start, inv_h, kernel_alpha)
+
+    return kernel
+
+
+#: rows of cells a particle's gather walks at most: (2 reach + 1)^(dim - 1) with reach <= 2
+MAX_ROWS = 25
+
+
+@functools.cache
+def gradient_kernel(kernel_id: int, dim: int):
+    """The renormalised density gradients (:func:`pysphysics.gradients.
+    renormalised_density_gradients`) into ``out`` (dim, n), one thread per particle, zero for
+    walls; ``volume`` = m/rho in float64."""
+
+    @cuda.jit(fastmath=True)
+    def kernel(pos, rho, volume, n_fluid, cell, ncell, reach, fluid_start, h, kernel_alpha, out):
+        ranges = cuda.local.array((MAX_ROWS, 2), np.int64)
+        pos, rho, volume = native(pos), native(rho), native(volume)
+        cell, ncell, fluid_start = native(cell), native(ncell), native(fluid_start)
+        inv_h = 1.0 / h
+        nrows = (2 * reach + 1) ** (dim - 1)
+        for i in range(cuda.grid(1), rho.size, cuda.gridsize(1)):
+            gx = 0.0
+            gy = 0.0
+            gz = 0.0
+            if i < n_fluid:
+                cc = cell_coords(cell[i], ncell, dim)
+                for row in range(nrows):
+                    ranges[row, 0], ranges[row, 1] = row_range(cc, row, ncell, dim, fluid_start,
+                                                               reach)
+                gx, gy, gz = density_gradient_particle(kernel_id, dim, i, pos, rho, volume,
+                                                       nrows, inv_h, h, kernel_alpha, ranges)
+            out[0, i] = gx
+            if dim == 3:
+                out[1, i] = gy
+            out[dim - 1, i] = gz
 
     return kernel
 
@@ -569,13 +604,11 @@ def ptx_signatures(dim: int, real_type, kernels=None) -> list:
             if visc == "laminar_sps":
                 continue  # the SPS stress pass is not on the device yet (CudaBackend.unsupported)
             for diff in DENSITY_DIFFUSIONS.names:
-                if diff == "antuono":
-                    continue  # its gradient pass is not on the device yet (unsupported)
                 fn = pair_kernel(KERNELS.code(k), VISCOSITIES.code(visc),
                                  DENSITY_DIFFUSIONS.code(diff), dim)
-                out.append((fn.py_func, (v2, r2, r1, r1, r1, r1, r1, r2, i8, u1[:], i8[:], i8[:],
-                                         i8, i8[:], i8[:], r, r, r, r, r, r, r, r, r, rr, i8, r1,
-                                         r1, r2, r1)))
+                out.append((fn.py_func, (v2, r2, r1, r1, r1, r1, r1, r2, r2, i8, u1[:], i8[:],
+                                         i8[:], i8, i8[:], i8[:], r, r, r, r, r, r, r, r, r, rr,
+                                         i8, r1, r1, r2, r1)))
     for k in KERNELS.names if kernels is None else kernels:
         fn = mdbc_kernel(KERNELS.code(k), dim)
         out.append((fn.py_func, (v2, v1, v1, i8[:], v2, i8, i8[:], i8, v1, f8, i8[:], f8, f8, f8,
@@ -584,6 +617,8 @@ def ptx_signatures(dim: int, real_type, kernels=None) -> list:
             fn = body_force_kernel(KERNELS.code(k), VISCOSITIES.code(visc), dim)
             out.append((fn.py_func, (v2, v2, v1, v1, v1, v1, i8[:], i8[:], i8, i8[:], i8, i8[:],
                                      i8[:], f8, f8, f8, f8, f8, f8, v2)))
+        fn = gradient_kernel(KERNELS.code(k), dim)
+        out.append((fn.py_func, (v2, v1, v1, i8, i8[:], i8[:], i8, i8[:], f8, f8, v2)))
         fn = sps_kernel(KERNELS.code(k), dim)
         out.append((fn.py_func, (v2, v2, v1, v1, i8, i8[:], i8[:], i8, i8[:], i8[:], f8, f8, f8,
                                  f8, f8, v2)))
