@@ -41,6 +41,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 #: name -> overrides of the wave case's physics: what might take the energy, one at a time
 VARIANTS = {
+    "case": [],  # the wave case as it is now (the others: on top of its earlier physics)
     "base": [],
     "laminar": ["physics.viscosity=laminar"],
     "wall_factor_0": ["physics.artificial.wall_factor=0.0"],
@@ -68,6 +69,14 @@ VARIANTS = {
     "laminar_c0_20": ["physics.viscosity=laminar", "fluid.c0_coefficient=20.0"],
     "laminar_c0_40": ["physics.viscosity=laminar", "fluid.c0_coefficient=40.0"],
 }
+
+def variant_overrides(name: str) -> list[str]:
+    """A variant's overrides of the wave case: on top of the physics the wave cases had when these
+    variants were measured (``EARLIER_WAVE_PHYSICS``), except "case", the case as it is now."""
+    from pysphysics.post.validate_waves import EARLIER_WAVE_PHYSICS
+
+    return list(VARIANTS[name]) if name == "case" else [*EARLIER_WAVE_PHYSICS, *VARIANTS[name]]
+
 
 #: the wave case's keys that the tank takes over
 PHYSICS_KEYS = ["fluid.c0_coefficient", "fluid.rho0", "fluid.gamma", "fluid.gravity",
@@ -270,7 +279,7 @@ def main(argv=None):
     results = []
     for ppd in a.depth_particles:
         for name in (a.only or VARIANTS):
-            results.append(run_variant(a.case, name, a.set + VARIANTS[name], ppd, a.periods,
+            results.append(run_variant(a.case, name, a.set + variant_overrides(name), ppd, a.periods,
                                        a.out, a.threads))
             print(table(results[-1:]).splitlines()[-1], flush=True)
     text = table(results)

@@ -29,6 +29,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 #: name -> overrides of the case: what might take the energy, one choice at a time
 VARIANTS = {
+    "case": [],  # the wave case as it is now (the others: on top of its earlier physics)
     "base": [],
     "alpha_0.005": ["physics.artificial.alpha=0.005"],
     "alpha_0.02": ["physics.artificial.alpha=0.02"],
@@ -40,7 +41,20 @@ VARIANTS = {
     "mdbc": ["boundaries.model=mdbc"],
     # no artificial viscosity between the water and the bed (a friction alpha h c0 / 8 there)
     "wall_factor_0": ["physics.artificial.wall_factor=0.0"],
+    # the kernel's neighbour count: the error of SPH's sums at a fixed h/dx does not fall with dx
+    # (benchmarks/standing_wave.py: 2.9 % per wavelength at h = 1.7 dx, 0.6 % at 2.5 dx)
+    "laminar_h_2.5": ["physics.viscosity=laminar", "resolution.h_factor=2.5"],
+    "laminar_antuono_h_2.5": ["physics.viscosity=laminar", "resolution.h_factor=2.5",
+                              "physics.density_diffusion=antuono"],
 }
+
+
+def variant_overrides(name: str) -> list[str]:
+    """A variant's overrides of the wave case: on top of the physics the wave cases had when these
+    variants were measured (``EARLIER_WAVE_PHYSICS``), except "case", the case as it is now."""
+    from pysphysics.post.validate_waves import EARLIER_WAVE_PHYSICS
+
+    return list(VARIANTS[name]) if name == "case" else [*EARLIER_WAVE_PHYSICS, *VARIANTS[name]]
 
 
 def flume_overrides(case, wavelengths, periods: int, gap: float = 0.5, damping: float = 1.0,
@@ -135,7 +149,7 @@ def main(argv=None):
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--out", default="runs/wave_propagation")
     a = ap.parse_args(argv)
-    results = [run_variant(a.case, name, a.set + VARIANTS[name], a.wavelengths, a.periods, a.out,
+    results = [run_variant(a.case, name, a.set + variant_overrides(name), a.wavelengths, a.periods, a.out,
                            a.threads, a.gap)
                for name in (a.only or VARIANTS)]
     text = table(results)

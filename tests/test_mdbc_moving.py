@@ -19,6 +19,7 @@ from pysphysics.boundaries.motion import MOTION_ID, MOTION_REF
 from pysphysics.io import checkpoint as ckpt
 from pysphysics.io.casefile import load_case
 from pysphysics.kernels import kernel_value
+from pysphysics.post.validate_waves import EARLIER_WAVE_PHYSICS
 from pysphysics.runner import run_case
 
 DX = 0.01
@@ -26,7 +27,11 @@ DEPTH = 0.1
 
 
 def _flume(repo, paddle, model, *extra):
+    # the physics these were measured with (the wave cases' until docs/waves.md's standing-wave
+    # study): with water's viscosity and h = 2.5 dx, mDBC lets the shoreline wedge of a beach
+    # leak at the start (measured on the shipped piston case, docs/waves.md)
     case = load_case(repo / "cases" / f"wavetank_{paddle}.toml", [
+        *EARLIER_WAVE_PHYSICS,
         f"boundaries.model={model}", f"resolution.dx={DX}", "wavetank.length=0.6",
         f"wavetank.depth={DEPTH}", "wavetank.tank_height=0.2", "wavetank.beach_slope=0.0",
         "wavetank.beach_toe=0.0", "gauges.surface_x=[]", "gauges.probe_x=[]",

@@ -90,11 +90,19 @@ def test_damping_fit_recovers_a_known_rate(gamma_true):
 def test_tank_takes_the_wave_case_physics_and_one_wavelength():
     from pysphysics.io.casefile import load_case
 
-    wave = load_case(REPO / "cases" / "wavetank_piston.toml",
-                     ["physics.artificial.alpha=0.005"])
+    # a variant of the table: on top of the wave cases' earlier physics
+    wave = load_case(REPO / "cases" / "wavetank_piston.toml", sw.variant_overrides("alpha_0.005"))
     over = sw.tank_overrides(wave, 20, 8, "t")
     case = load_case(REPO / "cases" / "still_water_2d.toml", over)
-    assert case.physics.artificial.alpha == 0.005
+    assert case.physics.viscosity == "artificial" and case.physics.artificial.alpha == 0.005
+    assert case.resolution.h_factor == 1.7
+    # the case as it is now: its laminar viscosity, diffusion, h and sound speed
+    now = load_case(REPO / "cases" / "wavetank_piston.toml", sw.variant_overrides("case"))
+    tank = load_case(REPO / "cases" / "still_water_2d.toml", sw.tank_overrides(now, 20, 8, "t"))
+    assert tank.physics.viscosity == now.physics.viscosity == "laminar"
+    assert tank.physics.density_diffusion == now.physics.density_diffusion
+    assert tank.resolution.h_factor == now.resolution.h_factor
+    assert tank.fluid.c0_coefficient == now.fluid.c0_coefficient
     assert case.fluid.c0_coefficient == wave.fluid.c0_coefficient
     assert case.time.integrator == wave.time.integrator
     assert case.resolution.dx == pytest.approx(0.0125)

@@ -7,11 +7,14 @@ from pysphysics.io.casefile import load_case
 from pysphysics.assemble import build
 
 
-@pytest.fixture(scope="module")
-def settled(repo):
+# The default diffusion and Antuono's, whose renormalised gradients must leave the hydrostatic
+# column alone at the bed and the surface as well as in the bulk (the wave cases run it).
+@pytest.fixture(scope="module", params=["fourtakas", "antuono"])
+def settled(repo, request):
     # H/dx = 25 keeps the test short; gravity acts from t = 0 on a hydrostatic start.
     case = load_case(repo / "cases" / "still_water_2d.toml",
-                     ["resolution.dx=0.02", "case.end_time=1.5"])
+                     ["resolution.dx=0.02", "case.end_time=1.5",
+                      f"physics.density_diffusion={request.param}"])
     setup = build(case)
     sim = setup.simulation
     p = setup.particles

@@ -13,7 +13,8 @@ flap at kh = 0.5 about 2 h (see docs/waves.md).
 
 import pytest
 
-from pysphysics.post.validate_waves import DOCUMENTED_RUNS, run_validation
+from pysphysics.post.validate_waves import (CASE_PHYSICS_RUNS, DOCUMENTED_RUNS,
+                                            EARLIER_WAVE_PHYSICS, run_validation)
 
 
 @pytest.mark.slow
@@ -25,6 +26,20 @@ def test_regular_waves_match_linear_wavemaker_theory(tmp_path, paddle, kh):
     assert r["waves_per_gauge"] >= 4
     assert r["first_harmonic_ratio"] == pytest.approx(1.0, abs=0.15)  # recorded: 0.87-0.98
     assert r["height_ratio"] == pytest.approx(1.0, abs=0.10)
+    assert r["period_ratio"] == pytest.approx(1.0, abs=0.02)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("paddle,kh", list(CASE_PHYSICS_RUNS))
+def test_the_cases_physics_makes_the_height_within_5_percent(tmp_path, paddle, kh):
+    """Issue 21's goal, with the wave cases' own physics (water's viscosity, Antuono's diffusion,
+    h = 2.5 dx) in the shortened flume; about 8 min a run on one core."""
+    depth_particles, overrides, gap, periods, recorded = CASE_PHYSICS_RUNS[(paddle, kh)]
+    r = run_validation(paddle, kh, out_root=tmp_path, depth_particles=depth_particles,
+                       extra_overrides=overrides, threads=1, gap=gap, measure_periods=periods)
+    assert r["waves_per_gauge"] >= periods
+    assert r["height_ratio"] == pytest.approx(1.0, abs=0.05)
+    assert r["height_ratio"] == pytest.approx(recorded, abs=0.01)
     assert r["period_ratio"] == pytest.approx(1.0, abs=0.02)
 
 
@@ -46,9 +61,9 @@ def test_height_decay_reads_the_loss_per_wavelength():
 @pytest.mark.slow
 def test_mdbc_on_the_piston_makes_the_height_of_dynamic_boundaries_at_kh2(tmp_path):
     """docs/waves.md, "The deficit of the piston at kh = 2": the shortened flume (gap 0.5 L, 2
-    waves a gauge, Verlet float32), about 22 min a run on one core. Recorded: 0.914 dynamic,
-    0.911 mDBC."""
-    fast = ("time.integrator=verlet", "physics.precision=float32")
+    waves a gauge, Verlet float32) with the physics the cases had then, about 22 min a run on
+    one core. Recorded: 0.914 dynamic, 0.911 mDBC."""
+    fast = EARLIER_WAVE_PHYSICS + ("time.integrator=verlet", "physics.precision=float32")
     r = {model: run_validation("piston", 2.0, out_root=tmp_path / model, threads=1,
                                extra_overrides=fast + (f"boundaries.model={model}",), gap=0.5,
                                measure_periods=2)

@@ -37,10 +37,26 @@ MEASURE_PERIODS = 4
 #: from the gauges to the damping zone, so that what the zone reflects reaches the gauges only at
 #: the end of their window (with 1 wavelength it came back mid-window and the heights grew).
 FAST = ("time.integrator=verlet", "physics.precision=float32")
+#: the wave cases' physics until the standing-wave study of docs/waves.md (artificial viscosity
+#: alpha = 0.01 on fluid and walls, Fourtakas diffusion, h = 1.7 dx, c0 = 10 sqrt(gh)), with
+#: which the runs of DOCUMENTED_RUNS and the propagation tables were measured; the cases now run
+#: water's viscosity, Antuono's diffusion, h = 2.5 dx and c0 = 15 sqrt(gh)
+EARLIER_WAVE_PHYSICS = ("physics.viscosity=artificial", "physics.artificial.alpha=0.01",
+                        "physics.density_diffusion=fourtakas", "resolution.h_factor=1.7",
+                        "fluid.c0_coefficient=10.0")
 DOCUMENTED_RUNS = {
-    ("piston", 2.0): (40, (), 1.0), ("flap", 2.0): (40, (), 1.0),
-    ("piston", 1.0): (40, FAST, 1.0), ("flap", 1.0): (40, FAST, 1.0),
-    ("piston", 0.5): (30, FAST, 1.0), ("flap", 0.5): (45, FAST + ("wavemaker.order=2",), 2.5),
+    ("piston", 2.0): (40, EARLIER_WAVE_PHYSICS, 1.0),
+    ("flap", 2.0): (40, EARLIER_WAVE_PHYSICS, 1.0),
+    ("piston", 1.0): (40, EARLIER_WAVE_PHYSICS + FAST, 1.0),
+    ("flap", 1.0): (40, EARLIER_WAVE_PHYSICS + FAST, 1.0),
+    ("piston", 0.5): (30, EARLIER_WAVE_PHYSICS + FAST, 1.0),
+    ("flap", 0.5): (45, EARLIER_WAVE_PHYSICS + FAST + ("wavemaker.order=2",), 2.5),
+}
+#: the shortened flume (half a wavelength to the damping zone, 2 waves a gauge, Verlet in
+#: float32) with the cases' own physics, measured in docs/waves.md ("Where the goals of issue 21
+#: stand"): (paddle, kh) -> (particles per depth, overrides, gap, waves per gauge, H/H_target)
+CASE_PHYSICS_RUNS = {
+    ("piston", 2.0): (40, FAST, 0.5, 2, 0.968),
 }
 
 
