@@ -56,7 +56,7 @@ DOCUMENTED_RUNS = {
 #: float32) with the cases' own physics, measured in docs/waves.md ("Where the goals of issue 21
 #: stand"): (paddle, kh) -> (particles per depth, overrides, gap, waves per gauge, H/H_target)
 CASE_PHYSICS_RUNS = {
-    ("piston", 2.0): (40, FAST, 0.5, 2, 0.968),
+    ("piston", 2.0): (40, FAST, 0.5, 2, 0.968), ("flap", 2.0): (40, FAST, 0.5, 2, 0.964),
 }
 
 
