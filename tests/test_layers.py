@@ -25,7 +25,8 @@ LEVELS = {
         # the GPU backend compiles the boundary passes' per-particle functions (mDBC, damping,
         # the motions) for the device, so it sits beside them, above the seam it implements
         "backends.cuda", "backends.cuda_kernels", "backends.cuda_sort"],
-    1: ["solver", "integrators", "scheme", "filters", "sps", "guards", "backends", "bodies",
+    1: ["solver", "integrators", "scheme", "filters", "sps", "gradients", "guards", "backends",
+        "bodies",
         # the backend over one slab: wraps a backend from outside
         "parallel.distributed"],
     0: ["kernels", "terms", "eos", "neighbours", "reductions", "linalg",
