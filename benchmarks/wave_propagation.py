@@ -50,11 +50,10 @@ VARIANTS = {
 
 
 def variant_overrides(name: str) -> list[str]:
-    """A variant's overrides of the wave case: on top of the physics the wave cases had when these
-    variants were measured (``EARLIER_WAVE_PHYSICS``), except "case", the case as it is now."""
-    from pysphysics.post.validate_waves import EARLIER_WAVE_PHYSICS
+    """A variant's overrides of the wave case (``validate_waves.on_earlier_physics``)."""
+    from pysphysics.post.validate_waves import on_earlier_physics
 
-    return list(VARIANTS[name]) if name == "case" else [*EARLIER_WAVE_PHYSICS, *VARIANTS[name]]
+    return on_earlier_physics(VARIANTS, name)
 
 
 def flume_overrides(case, wavelengths, periods: int, gap: float = 0.5, damping: float = 1.0,

@@ -24,7 +24,7 @@ from numba import literally, njit, prange
 
 from .jit import CHUNK, INLINE, PARALLEL
 from .kernels import kernel_gradient
-from .neighbours import cell_coords, row_range, separation
+from .neighbours import fill_row_ranges, separation
 
 #: below this det(M)/prod(M_dd) the particles around i do not span the space (0.6-1 in the
 #: bulk and at a flat free surface on a lattice; 0 for a row of particles)
@@ -37,8 +37,8 @@ def density_gradient_particle(kernel_id, dim, i, pos, rho, volume, nrows, inv_h,
     """The renormalised density gradient of fluid particle ``i``, for every backend: a tuple
     (g_x, g_y, g_z) (g_y = 0 in 2D), zero where the moment matrix is nearly singular.
     ``volume`` = m/rho per particle; ``ranges`` (nrows, 2) the index ranges of the fluid in
-    the ``nrows`` rows of cells around i (:func:`pysphysics.neighbours.row_range`). The moment
-    matrix is symmetric: six (3D) or three (2D) sums, solved by Cramer's rule."""
+    the ``nrows`` rows of cells around i (:func:`pysphysics.neighbours.fill_row_ranges`). The
+    moment matrix is symmetric: six (3D) or three (2D) sums, solved by Cramer's rule."""
     mxx = 0.0
     mxy = 0.0
     mxz = 0.0
@@ -110,10 +110,7 @@ def renormalised_density_gradients(kernel_id, dim, pos, rho, volume, n_fluid, ce
             for i in range(chunk * CHUNK, min(chunk * CHUNK + CHUNK, n_fluid)):
                 if cell[i] != ranged_cell:
                     ranged_cell = cell[i]
-                    cc = cell_coords(ranged_cell, ncell, dim)
-                    for row in range(nrows):
-                        ranges[row, 0], ranges[row, 1] = row_range(cc, row, ncell, dim,
-                                                                   fluid_start, reach)
+                    fill_row_ranges(ranged_cell, ncell, dim, fluid_start, reach, nrows, ranges)
                 gx, gy, gz = density_gradient_particle(kernel_id, dim, i, pos, rho, volume,
                                                        nrows, inv_h, h, kernel_alpha, ranges)
                 out[0, i] = gx

@@ -92,6 +92,16 @@ def row_range(cc, row, ncell, dim, start, reach):
 
 
 @njit(**INLINE)
+def fill_row_ranges(c, ncell, dim, start, reach, nrows, ranges):
+    """The index ranges of one block (its first index per cell ``start``) in the ``nrows`` rows
+    of cells around cell ``c`` into ``ranges`` (nrows or more, 2): what the particles of a cell
+    share in a gather (:func:`row_range`)."""
+    cc = cell_coords(c, ncell, dim)
+    for row in range(nrows):
+        ranges[row, 0], ranges[row, 1] = row_range(cc, row, ncell, dim, start, reach)
+
+
+@njit(**INLINE)
 def separation(pos, xi, yi, zi, j, dim):
     """r_ij = r_i - r_j and r_ij^2 in float64 for the passes over neighbours that read float64
     positions (``dy`` = 0 in 2D; ``yi`` is not read there): ``(dx, dy, dz, r2)``."""

@@ -32,7 +32,7 @@ from .filters import DENSITY_FILTERS
 from .gradients import renormalised_density_gradients
 from .jit import CHUNK, INLINE, PARALLEL, SERIAL, Specialised, fmax, real
 from .kernels import KERNELS, kernel_gradient, kernel_normalisation, support_radius
-from .neighbours import block_row_range, cell_coords, row_range
+from .neighbours import block_row_range, cell_coords, fill_row_ranges
 from .registry import Method, Registry
 from .sps import sps_stress_pass
 from .terms import (ANTUONO, ARTIFICIAL_VISCOSITY, DENSITY_DIFFUSIONS, FOURTAKAS, LAMINAR_SPS,
@@ -244,14 +244,15 @@ class Scheme:
         float32 copies of the inputs and rates."""
         sps = 6 * n if self.viscosity == "laminar_sps" else 0  # in the loop's precision
         volume = n if self.diffusion != "none" else 0  # m/rho, in the loop's precision
-        # float64 gradients and m/rho, and a float32 copy of the gradients
+        # float64 gradients, and a float32 copy of them and float64 m/rho for a float32 loop
         gradient = dim * n if self.diffusion == "antuono" else 0
         total = 8 * n_fluid if self.density_filter != "none" else 0
-        total += 8 * (gradient + (n if gradient else 0))
+        total += 8 * gradient
         if self.precision == "float32":
             # positions, vel, rho, mass, p/rho^2, c, m/rho, the SPS stress, the gradients,
             # gravity in; d rho/dt, acceleration, viscous maximum out
             total += 4 * ((3 * dim + 6) * n + volume + sps + gradient + dim)
+            total += 8 * (n if gradient else 0)
         else:
             total += 8 * (volume + sps)
         return total
@@ -277,12 +278,14 @@ class Scheme:
                        self.smagorinsky, self.blin, out)
         return out
 
-    def density_gradients(self, particles, cells):
+    def density_gradients(self, particles, cells, volume=None):
         """The fluid's renormalised density gradients (:mod:`pysphysics.gradients`), (dim, n)
-        float64, zero for walls: what the Antuono diffusion reads."""
+        float64, zero for walls: what the Antuono diffusion reads. ``volume``: m/rho in float64
+        when the caller has it (the float64 loop's), else made here."""
         out = self._array("grad_rho", (particles.dim, particles.n))
-        volume = np.divide(particles.mass, particles.rho,
-                           out=self._array("volume64", (particles.n,)))
+        if volume is None:
+            volume = np.divide(particles.mass, particles.rho,
+                               out=self._array("volume64", (particles.n,)))
         self._gradient_pass(particles.pos, particles.rho, volume, particles.n_fluid, cells.cell,
                             cells.ncell, cells.reach, cells.fluid_start, self.h,
                             self.kernel_alpha, out, get_num_threads())
@@ -299,8 +302,10 @@ class Scheme:
         if self.diffusion != "none":  # m/rho in the loop's precision, read by diffusion only
             volume = np.divide(particles.mass, particles.rho, casting="same_kind",
                                out=self._array("volume", (particles.n,), volume.dtype))
-        grad_rho = (self.density_gradients(particles, cells) if self.diffusion == "antuono"
-                    else _NO_GRADIENT[self.precision])
+        grad_rho = _NO_GRADIENT[self.precision]
+        if self.diffusion == "antuono":  # the float64 loop's m/rho serves the gradient pass too
+            grad_rho = self.density_gradients(
+                particles, cells, volume if volume.dtype == np.float64 else None)
         passive = _NO_PASSIVE if passive is None else passive
         if self.precision == "float64":
             self._loop(PairState(particles.pos, particles.vel, particles.rho, particles.mass,
@@ -497,10 +502,7 @@ def wall_continuity_rates(kernel_id, dim, lo, hi, wall_blocks, x, y, z, vx, vy, 
         if wall_blocks and cell[i] != dry_cell and not (masked and passive[i]):
             if cell[i] != ranged_cell:
                 ranged_cell = cell[i]
-                cc = cell_coords(ranged_cell, ncell, dim)
-                for row in range(nrows):
-                    ranges[row, 0], ranges[row, 1] = row_range(cc, row, ncell, dim, fluid_start,
-                                                               reach)
+                fill_row_ranges(ranged_cell, ncell, dim, fluid_start, reach, nrows, ranges)
             wet = False
             for row in range(nrows):
                 j0 = ranges[row, 0]

@@ -286,8 +286,10 @@ class CudaBackend(Backend):
             sps = self._scratch("no_sps", (6, 1), real)
         if scheme.diffusion == "antuono":
             s = self._sorter
-            volume64 = self._scratch("volume64", (n,), np.float64)
-            k.volume_kernel[k.launch(n)](self.dev(p.mass), self.dev(p.rho), volume64)
+            volume64 = volume  # the float64 loop's m/rho, else its own
+            if volume.dtype != np.float64:
+                volume64 = self._scratch("volume64", (n,), np.float64)
+                k.volume_kernel[k.launch(n)](self.dev(p.mass), self.dev(p.rho), volume64)
             grad_rho = self._scratch("grad_rho", (dim, n), np.float64)
             k.gradient_kernel(scheme.kernel_id, dim)[k.launch(n)](
                 self.dev(p.pos), self.dev(p.rho), volume64, p.n_fluid, s.cell, s.ncell, s.reach,

@@ -62,7 +62,7 @@ from ..integrators import (
     wall_density,
 )
 from ..jit import real
-from ..neighbours import cell_coords, row_range
+from ..neighbours import cell_coords, fill_row_ranges, row_range
 from ..reductions import fluid_squares
 from ..scheme import block_constants, fluid_pair, wall_pair
 from ..sps import sps_particle
@@ -288,10 +288,7 @@ def gradient_kernel(kernel_id: int, dim: int):
             gy = 0.0
             gz = 0.0
             if i < n_fluid:
-                cc = cell_coords(cell[i], ncell, dim)
-                for row in range(nrows):
-                    ranges[row, 0], ranges[row, 1] = row_range(cc, row, ncell, dim, fluid_start,
-                                                               reach)
+                fill_row_ranges(cell[i], ncell, dim, fluid_start, reach, nrows, ranges)
                 gx, gy, gz = density_gradient_particle(kernel_id, dim, i, pos, rho, volume,
                                                        nrows, inv_h, h, kernel_alpha, ranges)
             out[0, i] = gx

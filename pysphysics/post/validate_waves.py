@@ -29,6 +29,15 @@ from .wave_analysis import harmonic_amplitudes, zero_upcrossing_waves
 
 MEASURE_PERIODS = 4
 
+#: the wave cases' physics until the standing-wave study of docs/waves.md (artificial viscosity
+#: alpha = 0.01 on fluid and walls, Fourtakas diffusion, h = 1.7 dx, c0 = 10 sqrt(gh)), with
+#: which the runs of DOCUMENTED_RUNS and the propagation tables were measured; the cases now run
+#: water's viscosity, Antuono's diffusion, h = 2.5 dx and c0 = 15 sqrt(gh)
+EARLIER_WAVE_PHYSICS = ("physics.viscosity=artificial", "physics.artificial.alpha=0.01",
+                        "physics.density_diffusion=fourtakas", "resolution.h_factor=1.7",
+                        "fluid.c0_coefficient=10.0")
+
+
 #: The runs of docs/waves.md, by (paddle, kh): particles per depth, extra case overrides, and the
 #: wavelengths from the last gauge to the damping zone. kh = 1 and 0.5 ran with Verlet in float32
 #: (2.1x faster than symplectic in float64 on the flume); the piston at kh = 0.5 at 30 particles per
@@ -37,13 +46,6 @@ MEASURE_PERIODS = 4
 #: from the gauges to the damping zone, so that what the zone reflects reaches the gauges only at
 #: the end of their window (with 1 wavelength it came back mid-window and the heights grew).
 FAST = ("time.integrator=verlet", "physics.precision=float32")
-#: the wave cases' physics until the standing-wave study of docs/waves.md (artificial viscosity
-#: alpha = 0.01 on fluid and walls, Fourtakas diffusion, h = 1.7 dx, c0 = 10 sqrt(gh)), with
-#: which the runs of DOCUMENTED_RUNS and the propagation tables were measured; the cases now run
-#: water's viscosity, Antuono's diffusion, h = 2.5 dx and c0 = 15 sqrt(gh)
-EARLIER_WAVE_PHYSICS = ("physics.viscosity=artificial", "physics.artificial.alpha=0.01",
-                        "physics.density_diffusion=fourtakas", "resolution.h_factor=1.7",
-                        "fluid.c0_coefficient=10.0")
 DOCUMENTED_RUNS = {
     ("piston", 2.0): (40, EARLIER_WAVE_PHYSICS, 1.0),
     ("flap", 2.0): (40, EARLIER_WAVE_PHYSICS, 1.0),
@@ -58,6 +60,14 @@ DOCUMENTED_RUNS = {
 CASE_PHYSICS_RUNS = {
     ("piston", 2.0): (40, FAST, 0.5, 2, 0.968), ("flap", 2.0): (40, FAST, 0.5, 2, 0.964),
 }
+
+
+def on_earlier_physics(variants: dict, name: str) -> list[str]:
+    """The overrides of variant ``name`` of a wave-case study (``variants``: name -> overrides):
+    on top of ``EARLIER_WAVE_PHYSICS``, with which such tables were measured, except "case",
+    the case as it is now."""
+    extra = list(variants[name])
+    return extra if name == "case" else [*EARLIER_WAVE_PHYSICS, *extra]
 
 
 def validation_overrides(paddle: str, kh: float, dx: float = 0.005, depth_particles: int = 40,
