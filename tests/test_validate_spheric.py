@@ -58,3 +58,68 @@ def test_the_lag_diagnostic_sees_early_runs_and_none(tmp_path):
     assert r["lag_H4"]["lag_s"] == pytest.approx(-0.03, abs=0.001)
     assert vs.compare(fake_run(tmp_path / "exact"))["lag_H4"]["lag_s"] == pytest.approx(0, abs=0.001)
     assert "draw-down" in vs.table(r)
+
+
+def analog_run(tmp_path, shift=0.0, dt=0.001):
+    """A run directory laid out as the 2D analog's (cases/spheric_test2_2d.toml) whose gauges hold
+    the experiment delayed by ``shift``: surface gauges at H2, H3, a gauge halfway from the door
+    (no experimental counterpart: a constant) and H4; wall sensors P1, P2, 3 mm above the bed."""
+    te, exp = vs.experiment()
+    t = np.arange(0.0, 0.5 + 1e-9, dt)
+    g = tmp_path / "gauges"
+    g.mkdir(parents=True)
+    cols = [np.interp(t - shift, te, exp["H2"]), np.interp(t - shift, te, exp["H3"]),
+            np.full_like(t, 0.3), np.interp(t - shift, te, exp["H4"])]
+    _write(g / "surface.csv", ["time [s]"] + [f"z_surface [m] at x={x}" for x in
+                                              (0.992, 1.488, 1.74, 2.638)], [t] + cols)
+    low = 2.0 * np.interp(t - shift, te, exp["P1"])
+    _write(g / "sensors.csv", ["time [s]"] + [f"p [Pa] at x=0.8245 z={z} +x" for z in
+                                              (0.021, 0.061, 0.003)],
+           [t, np.interp(t - shift, te, exp["P1"]), np.interp(t - shift, te, exp["P2"]), low])
+    return tmp_path
+
+
+def test_the_2d_analogs_gauges_are_named_by_where_they_stand(tmp_path):
+    heights, pressures = vs.simulation(analog_run(tmp_path))
+    assert sorted(heights) == ["H2", "H3", "H4"]  # not H1-H4 in the file's order
+    assert sorted(pressures) == sorted(["P1", "P2", vs.LOW_SENSOR])
+    r = vs.compare(tmp_path, t_end=0.5)
+    assert "H1" not in r["arrival"] and sorted(r["rms_over_depth"]) == ["H2", "H4"]
+    assert r["rms_over_depth"]["H4"] < 1e-3
+    for n in ("H2", "H3"):
+        assert abs(r["arrival"][n]["simulation"] - r["arrival"][n]["experiment"]) <= 0.001
+    assert r["P1"]["peak_simulation"] == pytest.approx(r["P1"]["peak_experiment"], rel=0.01)
+    assert r[vs.LOW_SENSOR]["peak_simulation"] == pytest.approx(2 * r["P1"]["peak_experiment"],
+                                                              rel=0.01)
+    assert r["lag_H4"]["lag_s"] == pytest.approx(0, abs=0.001)
+    assert r["lag_H4"]["window"] == [0.2, 0.45]  # ends 0.05 s before the record does
+    assert len(vs.plot(tmp_path, r)) == 2
+    assert "H1" not in vs.table(r) and "arrival at H3" in vs.table(r)
+
+
+def test_a_delayed_2d_analog_is_scored_late_from_its_own_record(tmp_path):
+    r = vs.compare(analog_run(tmp_path, shift=0.03), t_end=0.5)
+    assert r["lag_H4"]["lag_s"] == pytest.approx(0.03, abs=0.001)
+    for n in ("H2", "H3"):
+        a = r["arrival"][n]
+        assert a["simulation"] - a["experiment"] == pytest.approx(0.03, abs=0.002)
+        assert a["simulation_origin_from_H4"] == pytest.approx(a["experiment"], abs=0.002)
+
+
+def test_gauges_in_another_order_are_still_the_experiments(tmp_path):
+    """The surface gauges written right to left: each is found by its x, not by its column."""
+    run = fake_run(tmp_path)
+    path = run / "gauges" / "surface.csv"
+    lines = path.read_text().splitlines()
+    flipped = [",".join([row.split(",")[0]] + row.split(",")[1:][::-1]) for row in lines[1:]]
+    path.write_text("\n".join([lines[0]] + flipped) + "\n")
+    r = vs.compare(run)
+    assert r["rms_over_depth"]["H4"] < 1e-3 and r["rms_over_depth"]["H2"] < 1e-3
+    assert abs(r["arrival"]["H1"]["simulation"] - r["arrival"]["H1"]["experiment"]) <= 0.001
+
+
+def test_the_command_compares_over_the_runs_own_record(tmp_path, capsys):
+    vs.main([str(analog_run(tmp_path))])
+    out = capsys.readouterr().out
+    assert "arrival at H2" in out and "P1 peak" in out and "H1" not in out
+    assert (tmp_path / "spheric.json").exists()

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 from importlib import resources
 from pathlib import Path
 
@@ -38,6 +39,7 @@ IMPACT_PRESSURE = 1000.0  # Pa
 IMPACT_AFTER = 0.3  # s
 SMOOTHING = 0.002  # s, moving-average window for the impact peak
 LAG_WINDOW = (0.2, 0.6)  # s, H4 draw-down window of the lag diagnostic
+LAG_MARGIN = 0.05  # s, kept between the lag window's end and the end of the comparison
 H_NAMES = ("H1", "H2", "H3", "H4")
 P_NAMES = tuple(f"P{k}" for k in range(1, 9))
 LOW_SENSOR = "P1_low"  # not in the experiment: the front face 3 mm above the bed
@@ -56,17 +58,60 @@ def experiment() -> tuple[np.ndarray, dict]:
     return data[:, 0], cols
 
 
+#: where the experiment's gauges stand (shared/refdata/spheric_test2_geometry.csv): the wave
+#: probes' x (m) and the pressure sensors' (x, z) (m), P1-P4 on the box's front face, P5-P8 on its
+#: top; :data:`LOW_SENSOR` is the case's own, 3 mm above the bed on the front face
+GAUGE_X = {"H1": 0.496, "H2": 0.992, "H3": 1.488, "H4": 2.638}
+SENSOR_XZ = {"P1": (0.8245, 0.021), "P2": (0.8245, 0.061), "P3": (0.8245, 0.101),
+             "P4": (0.8245, 0.141), "P5": (0.8035, 0.161), "P6": (0.7635, 0.161),
+             "P7": (0.7235, 0.161), "P8": (0.6835, 0.161), LOW_SENSOR: (0.8245, 0.003)}
+POSITION_TOL = 0.005  # m: a gauge within this of an experiment's gauge is that gauge
+
+
+def _coordinate(column: str, axis: str) -> float:
+    """The ``axis``'s coordinate in a gauge column's name (``... at x=0.8245 z=0.021 +x``), NaN
+    where the name has none (older records: ``at P1``)."""
+    m = re.search(rf"\b{axis}=([-+0-9.eE]+)", column)
+    return float(m.group(1)) if m else float("nan")
+
+
+def _by_position(columns: dict, places: dict, axes: str) -> dict | None:
+    """{experiment name: column} for the columns whose position (the ``axes`` of their names) is
+    within :data:`POSITION_TOL` of a gauge of ``places``; None when a name carries no position."""
+    found = {}
+    for column, values in columns.items():
+        at = np.array([_coordinate(column, a) for a in axes])
+        if not np.isfinite(at).all():
+            return None
+        for name, where in places.items():
+            if np.all(np.abs(at - np.atleast_1d(where)) <= POSITION_TOL):
+                found[name] = values
+    return found
+
+
 def simulation(run_dir) -> tuple[dict, dict]:
-    """The run's gauge series: ({H1..H4: (t, h)}, {P1..P8: (t, p)}), in the case's order."""
+    """The run's gauge series: ({H1..H4: (t, h)}, {P1..P8: (t, p)}). Each gauge is named by where
+    it stands (:data:`GAUGE_X`, :data:`SENSOR_XZ`): a case with fewer gauges, or others in
+    another order (the 2D analog, ``cases/spheric_test2_2d.toml``: H2, H3, a gauge halfway from
+    the door, H4; P1, P2 and the face 3 mm above the bed), gets only those it has, and gauges that
+    stand nowhere in the experiment are left out. Point probes 0.02 m in front of the faces
+    (``probes.csv`` of older runs) are P1..P8 in the case's order."""
     run_dir = Path(run_dir)
     s = read_gauges(run_dir / "gauges" / SURFACE_FILE)
+    heights = _by_position(s.columns, GAUGE_X, "x")
+    if heights is None:
+        heights = dict(zip(H_NAMES, s.columns.values()))
+    heights = {n: (s.time, heights[n]) for n in H_NAMES if n in heights}
     sensors = run_dir / "gauges" / SENSORS_FILE
     p = read_gauges(sensors if sensors.exists() else run_dir / "gauges" / PROBES_FILE)
-    heights = {n: (s.time, col) for n, col in zip(H_NAMES, s.columns.values())}
-    pres = [col for name, col in p.columns.items() if name.startswith("p ")]
-    pressures = {n: (p.time, col) for n, col in zip(P_NAMES, pres)}
-    if len(pres) > len(P_NAMES):  # the case's sensor 3 mm above the bed on the front face
-        pressures[LOW_SENSOR] = (p.time, pres[len(P_NAMES)])
+    columns = {name: col for name, col in p.columns.items() if name.startswith("p ")}
+    found = _by_position(columns, SENSOR_XZ, "xz") if sensors.exists() else None
+    if found is None:
+        pres = list(columns.values())
+        found = dict(zip(P_NAMES, pres))
+        if len(pres) > len(P_NAMES):  # the case's sensor 3 mm above the bed on the front face
+            found[LOW_SENSOR] = pres[len(P_NAMES)]
+    pressures = {n: (p.time, found[n]) for n in (*P_NAMES, LOW_SENSOR) if n in found}
     return heights, pressures
 
 
@@ -104,44 +149,52 @@ def best_lag(t_exp, y_exp, t_sim, y_sim, window=LAG_WINDOW, max_lag: float = 0.1
     ys = np.nan_to_num(y_sim)
     rms = np.array([np.sqrt(np.mean((np.interp(t + lag, t_sim, ys) - ye) ** 2)) for lag in lags])
     k = int(np.argmin(rms))
-    return {"lag_s": float(lags[k]), "rms_at_lag": float(rms[k] / DEPTH),
+    return {"lag_s": float(lags[k]), "rms_at_lag": float(rms[k] / DEPTH), "window": list(window),
             "rms_unshifted": float(np.sqrt(np.mean((np.interp(t, t_sim, ys) - ye) ** 2)) / DEPTH)}
 
 
 def compare(run_dir, t_end: float = 2.0) -> dict:
-    """The measured figures of the run against the experiment (see module docstring)."""
+    """The measured figures of the run against the experiment (see module docstring), for the
+    gauges the run has (:func:`simulation`): the 3D case's H1-H4 and P1-P8, the 2D analog's H2,
+    H3, H4, P1. The lag of the draw-down at H4 needs the run to reach 0.45 s; its window ends at
+    ``min(t_end, 0.6 s)``."""
     te, exp = experiment()
     heights, pressures = simulation(run_dir)
-    out = {"t_end": t_end, "rms_over_depth": {}, "arrival": {}, "P1": {}}
+    out = {"t_end": t_end, "rms_over_depth": {}, "arrival": {}}
     for n in ("H4", "H2"):
-        ts, ys = heights[n]
-        out["rms_over_depth"][n] = _rms_fraction(te, exp[n], ts, ys, t_end)
+        if n in heights:
+            ts, ys = heights[n]
+            out["rms_over_depth"][n] = _rms_fraction(te, exp[n], ts, ys, t_end)
     for n in ("H3", "H2", "H1"):
-        ts, ys = heights[n]
-        out["arrival"][n] = {"experiment": first_time(te, exp[n], ARRIVAL_HEIGHT),
-                             "simulation": first_time(ts, ys, ARRIVAL_HEIGHT)}
-    if t_end >= LAG_WINDOW[1]:
+        if n in heights:
+            ts, ys = heights[n]
+            out["arrival"][n] = {"experiment": first_time(te, exp[n], ARRIVAL_HEIGHT),
+                                 "simulation": first_time(ts, ys, ARRIVAL_HEIGHT)}
+    # a lag up to LAG_MARGIN is then read from the run's own record, not from its last value
+    lag_end = min(t_end - LAG_MARGIN, LAG_WINDOW[1])
+    if "H4" in heights and lag_end >= 0.4:
         ts, ys = heights["H4"]
-        out["lag_H4"] = best_lag(te, exp["H4"], ts, ys)
+        out["lag_H4"] = best_lag(te, exp["H4"], ts, ys, window=(LAG_WINDOW[0], lag_end))
         lag = out["lag_H4"]["lag_s"]
-        for n in ("H3", "H2", "H1"):
-            out["arrival"][n]["simulation_origin_from_H4"] = out["arrival"][n]["simulation"] - lag
-    ts, ps = pressures["P1"]
-    win_s = (ts > IMPACT_AFTER) & (ts <= t_end)
-    win_e = (te > IMPACT_AFTER) & (te <= t_end)
-    smooth_s = moving_average(ts, ps, SMOOTHING)
-    smooth_e = moving_average(te, exp["P1"], SMOOTHING)
-    out["P1"] = {
-        "arrival_experiment": first_time(te, exp["P1"], IMPACT_PRESSURE, IMPACT_AFTER),
-        "arrival_simulation": first_time(ts, ps, IMPACT_PRESSURE, IMPACT_AFTER),
-        "peak_experiment": float(np.nanmax(exp["P1"][win_e])),
-        "peak_simulation": float(np.nanmax(ps[win_s])),
-        "peak_experiment_2ms": float(np.nanmax(smooth_e[win_e])),
-        "peak_simulation_2ms": float(np.nanmax(smooth_s[win_s])),
-    }
-    if "lag_H4" in out:
-        out["P1"]["arrival_simulation_origin_from_H4"] = (out["P1"]["arrival_simulation"]
-                                                          - out["lag_H4"]["lag_s"])
+        for fig in out["arrival"].values():
+            fig["simulation_origin_from_H4"] = fig["simulation"] - lag
+    if "P1" in pressures:
+        ts, ps = pressures["P1"]
+        win_s = (ts > IMPACT_AFTER) & (ts <= t_end)
+        win_e = (te > IMPACT_AFTER) & (te <= t_end)
+        smooth_s = moving_average(ts, ps, SMOOTHING)
+        smooth_e = moving_average(te, exp["P1"], SMOOTHING)
+        out["P1"] = {
+            "arrival_experiment": first_time(te, exp["P1"], IMPACT_PRESSURE, IMPACT_AFTER),
+            "arrival_simulation": first_time(ts, ps, IMPACT_PRESSURE, IMPACT_AFTER),
+            "peak_experiment": float(np.nanmax(exp["P1"][win_e])),
+            "peak_simulation": float(np.nanmax(ps[win_s])),
+            "peak_experiment_2ms": float(np.nanmax(smooth_e[win_e])),
+            "peak_simulation_2ms": float(np.nanmax(smooth_s[win_s])),
+        }
+        if "lag_H4" in out:
+            out["P1"]["arrival_simulation_origin_from_H4"] = (out["P1"]["arrival_simulation"]
+                                                              - out["lag_H4"]["lag_s"])
     if LOW_SENSOR in pressures:
         ts, ps = pressures[LOW_SENSOR]
         win = (ts > IMPACT_AFTER) & (ts <= t_end)
@@ -164,10 +217,14 @@ def plot(run_dir, result: dict, out_dir=None):
     t_end = result["t_end"]
     made = []
     for names, series, unit, scale, fname in (
-            (H_NAMES, heights, "h [m]", 1.0, "spheric_heights.png"),
-            (P_NAMES, pressures, "p [kPa]", 1e-3, "spheric_pressures.png")):
-        fig, axes = plt.subplots(len(names) // 2, 2, figsize=(11, 1.2 + 1.9 * len(names) // 2),
-                                 sharex=True, squeeze=False)
+            ([n for n in H_NAMES if n in heights], heights, "h [m]", 1.0, "spheric_heights.png"),
+            ([n for n in P_NAMES if n in pressures], pressures, "p [kPa]", 1e-3,
+             "spheric_pressures.png")):
+        if not names:
+            continue
+        rows = (len(names) + 1) // 2
+        fig, axes = plt.subplots(rows, 2, figsize=(11, 1.2 + 1.9 * rows), sharex=True,
+                                 squeeze=False)
         for ax, n in zip(axes.ravel(), names):
             sel = te <= t_end
             ax.plot(te[sel], exp[n][sel] * scale, color="k", lw=0.8, label="experiment (MARIN)")
@@ -187,9 +244,13 @@ def plot(run_dir, result: dict, out_dir=None):
 
 
 def table(result: dict) -> str:
-    a, p1 = result["arrival"], result["P1"]
-    rows = [f"RMS(H4) / 0.55 m = {result['rms_over_depth']['H4']:.3f}   "
-            f"RMS(H2) / 0.55 m = {result['rms_over_depth']['H2']:.3f}   (limit 0.15)"]
+    """The figures of :func:`compare` as lines of text, those the run has."""
+    a, rms = result["arrival"], result["rms_over_depth"]
+    rows = []
+    if rms:
+        rows.append("   ".join(f"RMS({n}) / 0.55 m = {v:.3f}" for n, v in rms.items())
+                    + "   (limit 0.15)")
+
     def shifted(fig, t_exp):
         key = ("simulation_origin_from_H4" if "simulation_origin_from_H4" in fig
                else "arrival_simulation_origin_from_H4")
@@ -198,15 +259,19 @@ def table(result: dict) -> str:
         return f"; origin from H4: {fig[key]:.3f} s ({fig[key] - t_exp:+.3f} s)"
 
     for n in ("H3", "H2", "H1"):
-        rows.append(f"arrival at {n}: {a[n]['simulation']:.3f} s, experiment {a[n]['experiment']:.3f} s "
-                    f"(diff {a[n]['simulation'] - a[n]['experiment']:+.3f} s, limit 0.05)"
-                    + shifted(a[n], a[n]["experiment"]))
-    rows.append(f"P1 first impact: {p1['arrival_simulation']:.3f} s, experiment "
-                f"{p1['arrival_experiment']:.3f} s (limit 0.03)"
-                + shifted(p1, p1["arrival_experiment"]))
-    rows.append(f"P1 peak: {p1['peak_simulation'] / 1e3:.2f} kPa raw, {p1['peak_simulation_2ms'] / 1e3:.2f} "
-                f"kPa 2 ms average; experiment {p1['peak_experiment'] / 1e3:.2f} / "
-                f"{p1['peak_experiment_2ms'] / 1e3:.2f} kPa (limit 40 % of 11.24)")
+        if n in a:
+            rows.append(f"arrival at {n}: {a[n]['simulation']:.3f} s, experiment "
+                        f"{a[n]['experiment']:.3f} s (diff {a[n]['simulation'] - a[n]['experiment']:+.3f}"
+                        " s, limit 0.05)" + shifted(a[n], a[n]["experiment"]))
+    if "P1" in result:
+        p1 = result["P1"]
+        rows.append(f"P1 first impact: {p1['arrival_simulation']:.3f} s, experiment "
+                    f"{p1['arrival_experiment']:.3f} s (limit 0.03)"
+                    + shifted(p1, p1["arrival_experiment"]))
+        rows.append(f"P1 peak: {p1['peak_simulation'] / 1e3:.2f} kPa raw, "
+                    f"{p1['peak_simulation_2ms'] / 1e3:.2f} kPa 2 ms average; experiment "
+                    f"{p1['peak_experiment'] / 1e3:.2f} / {p1['peak_experiment_2ms'] / 1e3:.2f} kPa "
+                    "(limit 40 % of 11.24)")
     if LOW_SENSOR in result:
         low = result[LOW_SENSOR]
         rows.append(f"front face 3 mm above the bed (no experimental sensor): first impact "
@@ -214,8 +279,8 @@ def table(result: dict) -> str:
                     f"raw, {low['peak_simulation_2ms'] / 1e3:.2f} kPa 2 ms average")
     if "lag_H4" in result:
         lag = result["lag_H4"]
-        rows.append(f"diagnostic: the H4 draw-down over {LAG_WINDOW[0]:g}-{LAG_WINDOW[1]:g} s is "
-                    f"{lag['lag_s'] * 1e3:+.1f} ms late (RMS/0.55 m {lag['rms_unshifted']:.4f} "
+        rows.append(f"diagnostic: the H4 draw-down over {lag['window'][0]:g}-{lag['window'][1]:g} s"
+                    f" is {lag['lag_s'] * 1e3:+.1f} ms late (RMS/0.55 m {lag['rms_unshifted']:.4f} "
                     f"unshifted, {lag['rms_at_lag']:.4f} shifted)")
     return "\n".join(rows)
 
@@ -223,9 +288,14 @@ def table(result: dict) -> str:
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run_dir")
-    ap.add_argument("--t-end", type=float, default=2.0)
+    ap.add_argument("--t-end", type=float, default=None,
+                    help="compare over 0..T_END s (default: the run's record, at most 2 s)")
     a = ap.parse_args(argv)
-    r = compare(a.run_dir, a.t_end)
+    t_end = a.t_end
+    if t_end is None:
+        heights, _ = simulation(a.run_dir)
+        t_end = min(2.0, max(float(t[-1]) for t, _ in heights.values()))
+    r = compare(a.run_dir, t_end)
     (Path(a.run_dir) / "spheric.json").write_text(json.dumps(r, indent=2) + "\n")
     plot(a.run_dir, r)
     print(table(r))
