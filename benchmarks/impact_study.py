@@ -30,6 +30,9 @@ VARIANTS = {
     "c0_40": ["fluid.c0_coefficient=40.0"],
     "c0_80": ["fluid.c0_coefficient=80.0"],
     "dx_80": ["resolution.dx=0.0075"],
+    # the kernel's reach (the case: h = 2 dx, as the peer)
+    "h_1.7": ["resolution.h_factor=1.7"],
+    "h_2.5": ["resolution.h_factor=2.5"],
     "dynamic": ['boundaries.model="dynamic"'],
     # frames at the peer's output spacing, 0.01 sqrt(H/g): the sensors read the peer's way too
     "peer_frames": ["output.interval=0.002473"],
