@@ -28,7 +28,7 @@ from .cases.bodies import (body_particles, ghost_points, remove_displaced, shape
                            turned)
 from .cases.geometry import distance_to_box
 from .derived import HEADROOM, particle_mass, smoothing_length, wall_layers
-from .eos import TENSIONS, hydrostatic_density, speed_of_sound, tait_b
+from .eos import hydrostatic_density, speed_of_sound, tait_b
 from .filters import DENSITY_FILTERS
 from .guards import Bounds, Guards
 from .integrators import INTEGRATORS, make_integrator
@@ -261,8 +261,7 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
         floating = FloatingBodies(bodies, scheme, scene.tank_lower, scene.tank_upper, 0.5 * dx)
     try:
         sim = Simulation(particles, scheme, cells, integrator, control, rho0=fl.rho0, tait_b=b,
-                         gamma=fl.gamma, c0=c0, gravity=gravity, guards=guards,
-                         pressure_floor=TENSIONS[fl.tension].data["pressure_floor"], motions=motions,
+                         gamma=fl.gamma, c0=c0, gravity=gravity, guards=guards, motions=motions,
                          damping=damping, walls=walls, bodies=floating,
                          **({} if backend is None else {"backend": backend}))
     except BackendUnavailable as e:  # a choice of the case the backend does not run (its key)
@@ -470,8 +469,7 @@ def describe(setup: Setup) -> str:
         f"{d['wall_layers']} wall layers)",
         f"h                {d['h']:.6g} m  (support 2h = {2 * d['h']:.6g} m)",
         f"c0               {d['c0']:.6g} m/s  (H = {d['water_height_for_c0']:.6g} m)",
-        f"B (Tait)         {d['tait_B']:.6g} Pa" + ("" if setup.case.fluid.tension == "kept" else
-                                                   "; p = max(p_Tait, 0): no tension"),
+        f"B (Tait)         {d['tait_B']:.6g} Pa",
         f"particle mass    {d['particle_mass']:.6g} kg" + (" per m" if len(d['cells']) == 2 else ""),
         f"first dt         {d['first_dt']:.4g} s  (at rest: CFL h / c0)",
         f"steps to end     ~{d['steps_to_end_estimate']}  (at the first dt; "

@@ -13,19 +13,6 @@ import numpy as np
 from numba import njit, prange
 
 from .jit import INLINE, PARALLEL
-from .registry import Method, Registry
-
-#: What the fluid's pressure may do below the reference density.
-TENSIONS = Registry("fluid.tension", "tension (negative gauge pressure) in the fluid", "kept", [
-    Method("kept", "the Tait pressure as it is: below rho0 it is negative, a tension that holds "
-           "particles together and pulls them onto walls", data={"pressure_floor": -math.inf}),
-    Method("none", "p = max(p_Tait, 0): no tension. A single-phase model has no air to fill "
-           "the space where water leaves a wall or a jet tears, so its pressure there falls below "
-           "the atmosphere's and holds the water on (a jet thrown up a face is drawn over the edge "
-           "and along the top); real water separates and air at atmospheric pressure fills the "
-           "gap, which a pressure cut at zero stands for (docs/spheric.md)",
-           data={"pressure_floor": 0.0}),
-])
 
 
 def speed_of_sound(coefficient: float, g: float, height: float) -> float:
@@ -79,19 +66,15 @@ def hydrostatic_density(depth, rho0: float, b: float, gamma: float, g: float):
 
 
 @njit(**INLINE)
-def pressure_terms(r, rho0, b, gamma, c0, p_floor):
-    """What the pair loop reads of one particle's equation of state: ``(p, p/rho^2, c)`` with
-    p = max(p_Tait, ``p_floor``) (``fluid.tension``: -inf keeps the Tait law's tension, 0 cuts
-    it; a NaN density stays NaN for the guards); for every backend (the CUDA backend's kernel
-    calls it per particle)."""
+def pressure_terms(r, rho0, b, gamma, c0):
+    """What the pair loop reads of one particle's equation of state: ``(p, p/rho^2, c)``; for
+    every backend (the CUDA backend's kernel calls it per particle)."""
     pi = tait_pressure(r, rho0, b, gamma)
-    if p_floor > pi:
-        pi = p_floor
     return pi, pi / (r * r), tait_sound_speed(r, rho0, c0, gamma)
 
 
 @njit(**PARALLEL)
-def update_pressure_terms(rho, rho0, b, gamma, c0, p_floor, p, p_over_rho2, sound):
+def update_pressure_terms(rho, rho0, b, gamma, c0, p, p_over_rho2, sound):
     """Per-particle EOS pass before the pair loop: p, p/rho^2 and the sound speed c."""
     for i in prange(rho.size):
-        p[i], p_over_rho2[i], sound[i] = pressure_terms(rho[i], rho0, b, gamma, c0, p_floor)
+        p[i], p_over_rho2[i], sound[i] = pressure_terms(rho[i], rho0, b, gamma, c0)

@@ -66,9 +66,6 @@ class Simulation:
     c0: float
     gravity: np.ndarray
     guards: object = None
-    #: p = max(p_Tait, pressure_floor) (Pa): -inf keeps the fluid's tension, 0 cuts it
-    #: (``fluid.tension``, :data:`pysphysics.eos.TENSIONS`)
-    pressure_floor: float = -math.inf
     motions: object = None  # MovingBoundaries: prescribed boundary motion (wavemakers)
     damping: object = None  # DampingZone: velocity relaxation near the end of a wave tank
     #: wall model that sets the wall particles' density before each rate evaluation

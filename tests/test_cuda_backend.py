@@ -97,7 +97,7 @@ CONFIGS = {
                                               "physics.kernel=cubic_spline"],
     "predictor-corrector, quintic": ["time.integrator=predictor_corrector",
                                      "physics.kernel=quintic_spline"],
-    "mDBC walls, no tension": ["boundaries.model=mdbc", "fluid.tension=none"],
+    "mDBC walls": ["boundaries.model=mdbc"],
     # the renormalised density gradients' kernel and the pair loop that reads them
     "Antuono diffusion": ["physics.density_diffusion=antuono"],
     "SPS, Shepard filter": ["physics.viscosity=laminar_sps", "physics.density_filter=shepard",

@@ -51,49 +51,8 @@ def test_eos_pass_matches_the_tait_law(gamma):
     b = tait_b(rho0, c0, gamma)
     rho = rho0 * (1.0 + np.linspace(-0.02, 0.03, 1001))
     p, pr2, c = np.zeros_like(rho), np.zeros_like(rho), np.zeros_like(rho)
-    update_pressure_terms(rho, rho0, b, gamma, c0, -np.inf, p, pr2, c)
+    update_pressure_terms(rho, rho0, b, gamma, c0, p, pr2, c)
     expected = b * ((rho / rho0) ** gamma - 1.0)
     np.testing.assert_allclose(p, expected, rtol=1e-12, atol=1e-12 * b)
     np.testing.assert_allclose(pr2, expected / rho ** 2, rtol=1e-12, atol=1e-12 * b / rho0 ** 2)
     np.testing.assert_allclose(c, c0 * (rho / rho0) ** (0.5 * (gamma - 1.0)), rtol=1e-13)
-
-
-def test_no_tension_cuts_the_pressure_at_zero_and_keeps_the_rest():
-    """fluid.tension = "none": p = max(p_Tait, 0); p/rho^2 follows the cut pressure, the sound
-    speed still follows the density; a NaN density stays NaN (the guards see it); "kept" (-inf)
-    is the Tait law bit for bit."""
-    from pysphysics.eos import TENSIONS, update_pressure_terms
-
-    rho0, c0, gamma = 1000.0, 20.0, 7.0
-    b = tait_b(rho0, c0, gamma)
-    rho = rho0 * (1.0 + np.linspace(-0.02, 0.03, 1001))
-    rho[7] = np.nan
-    out = {}
-    for name in ("kept", "none"):
-        arrays = [np.zeros_like(rho) for _ in range(3)]
-        update_pressure_terms(rho, rho0, b, gamma, c0, TENSIONS[name].data["pressure_floor"],
-                              *arrays)
-        out[name] = arrays
-    (p, pr2, c), (q, qr2, d) = out["kept"], out["none"]
-    assert np.array_equal(p[~np.isnan(p)], tait_pressure(rho, rho0, b, gamma)[~np.isnan(p)])
-    assert np.isnan(p[7]) and np.isnan(q[7])
-    ok = ~np.isnan(rho)
-    assert (p[ok] < 0).sum() > 300
-    np.testing.assert_array_equal(q[ok], np.maximum(p[ok], 0.0))
-    np.testing.assert_array_equal(qr2[ok], q[ok] / rho[ok] ** 2)
-    np.testing.assert_array_equal(d[ok], c[ok])
-
-
-def test_a_dam_break_without_tension_holds_no_negative_pressure(repo):
-    from pysphysics.assemble import build
-    from pysphysics.io.casefile import load_case
-
-    lowest = {}
-    for tension in ("kept", "none"):
-        sim = build(load_case(repo / "cases" / "dambreak_2d.toml",
-                              ["resolution.dx=0.04", f"fluid.tension={tension}"])).simulation
-        for _ in range(150):
-            sim.advance(10.0)
-        lowest[tension] = float(sim.pressure[:sim.particles.n_fluid].min())
-    assert lowest["kept"] < -100.0  # the surge's surface under tension
-    assert lowest["none"] == 0.0

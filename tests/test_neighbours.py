@@ -15,8 +15,7 @@ def pressure_state(ps, rho0=1000.0, c0=20.0, gamma=7.0):
     """(p, p/rho^2, c) of every particle from the Tait law."""
     n = ps.n
     p, pr2, c = np.zeros(n), np.zeros(n), np.zeros(n)
-    update_pressure_terms(ps.rho, rho0, tait_b(rho0, c0, gamma), gamma, c0, -np.inf, p, pr2,
-                          c)
+    update_pressure_terms(ps.rho, rho0, tait_b(rho0, c0, gamma), gamma, c0, p, pr2, c)
     return p, pr2, c
 
 

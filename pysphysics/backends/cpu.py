@@ -78,7 +78,7 @@ class CpuBackend(Backend):
 
     def update_pressure(self, sim) -> None:
         update_pressure_terms(sim.particles.rho, sim.rho0, sim.tait_b, sim.gamma, sim.c0,
-                              sim.pressure_floor, sim.pressure, sim.p_over_rho2, sim.sound)
+                              sim.pressure, sim.p_over_rho2, sim.sound)
 
     def pair_rates(self, sim) -> None:
         sim.scheme.rates(sim.particles, sim.cells, sim.p_over_rho2, sim.sound, sim.drho, sim.acc,

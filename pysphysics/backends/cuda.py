@@ -238,8 +238,7 @@ class CudaBackend(Backend):
     def update_pressure(self, sim) -> None:
         rho = sim.particles.rho
         self._k.pressure_kernel[self._k.launch(rho.size)](
-            self.dev(rho), sim.rho0, sim.tait_b, sim.gamma, sim.c0, sim.pressure_floor,
-            self.dev(sim.pressure),
+            self.dev(rho), sim.rho0, sim.tait_b, sim.gamma, sim.c0, self.dev(sim.pressure),
             self.dev(sim.p_over_rho2), self.dev(sim.sound))
 
     def _in_precision(self, name, src, dtype):

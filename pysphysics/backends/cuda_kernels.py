@@ -429,10 +429,10 @@ def body_sum_kernel(pos, force, motion_id, n_fluid, body_motions, centres, out):
 
 
 @cuda.jit(fastmath=True)
-def pressure_kernel(rho, rho0, b, gamma, c0, p_floor, p, p_over_rho2, sound):
+def pressure_kernel(rho, rho0, b, gamma, c0, p, p_over_rho2, sound):
     """:func:`pysphysics.eos.update_pressure_terms` per particle."""
     for i in range(cuda.grid(1), rho.size, cuda.gridsize(1)):
-        p[i], p_over_rho2[i], sound[i] = pressure_terms(rho[i], rho0, b, gamma, c0, p_floor)
+        p[i], p_over_rho2[i], sound[i] = pressure_terms(rho[i], rho0, b, gamma, c0)
 
 
 @cuda.jit
@@ -624,7 +624,7 @@ def ptx_signatures(dim: int, real_type, kernels=None) -> list:
             out.append((fn.py_func, (v2, v1, v1, i8, i8[:], i8[:], i8, i8[:], i8[:], f8, f8, v1)))
     state = (v2, v2, v1, v2, v1, i8, f8, f8, v2, v2, v1)
     out += [
-        (pressure_kernel.py_func, (v1, f8, f8, f8, f8, f8, v1, v1, v1)),
+        (pressure_kernel.py_func, (v1, f8, f8, f8, f8, v1, v1, v1)),
         (cast_kernel.py_func, (v1, types.float32[:])),
         (cast_kernel.py_func, (types.float32[:], v1)),
         (cast_rows_kernel.py_func, (v2, types.float32[:, :])),

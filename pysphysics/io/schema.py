@@ -29,7 +29,6 @@ from . import keys as _keys
 from ..backends import BACKENDS, default_precision
 from ..boundaries.models import BOUNDARY_MODELS
 from ..boundaries.wavemakers import PADDLES
-from ..eos import TENSIONS
 from ..filters import DENSITY_FILTERS
 from ..integrators import INTEGRATORS
 from ..kernels import KERNELS
@@ -246,7 +245,6 @@ SCHEMA = section(
             ge=1.0, le=100.0),
         key("gravity", float, 9.81, "m/s^2", "magnitude of gravity, acting along -z, the last coordinate",
             gt=0.0, plausible=GRAVITY),
-        method_key(TENSIONS),
     ),
     section(
         "physics", "SPH kernel, viscosity and density diffusion.",
