@@ -123,3 +123,28 @@ def test_the_command_compares_over_the_runs_own_record(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "arrival at H2" in out and "P1 peak" in out and "H1" not in out
     assert (tmp_path / "spheric.json").exists()
+
+
+def test_the_analog_studys_row_reads_a_finished_run_without_running_it(tmp_path, monkeypatch):
+    """benchmarks/spheric_analog_study.py: a variant whose run directory holds a finished run is
+    not run again, and its table row carries the run's figures in the header's columns."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import spheric_analog_study as study
+
+    run = analog_run(tmp_path / "base_18", shift=0.02)
+    (run / "summary.json").write_text(json.dumps({"outcome": "done", "particles": 1460,
+                                                  "wall_time": 2.0}))
+    monkeypatch.setattr(subprocess, "run", lambda *a, **k: pytest.fail("ran a finished run"))
+    assert study.run_variant("base", [], 18, tmp_path, 1) == run
+    r = vs.compare(run, study.T_END)
+    cells = [c.strip() for c in study.row("base", 18, r, json.loads(
+        (run / "summary.json").read_text())).strip("|").split("|")]
+    assert len(cells) == study.HEADER.splitlines()[0].count("|") - 1
+    h3 = r["arrival"]["H3"]
+    assert cells[4] == f"{h3['simulation']:.3f} / {h3['simulation_origin_from_H4']:.3f}"
+    assert cells[7] == "20.0"  # the H4 lag in ms
