@@ -8,8 +8,9 @@ Arrivals are judged with the time origin taken from each run's H4 draw-down (doc
 "The time origin"); the raw arrivals are held to the earlier 0.05 s. Two goals are not met at this
 resolution, and their tests are expected failures, strict, so that they report when a change makes
 them pass: the P1 peak within 40 % of the measured 10.94 kPa (2 ms average; 16.4 kPa, the water
-hammer of a front two particles thick) and the first water at H1 within 0.03 s (0.39 s early: the
-impact's jet over the box lands on the H1 line).
+hammer of a front two particles thick; within it at 180 particles per depth in the 2D analog) and
+the first water at H1 within 0.03 s (0.39 s early: the impact's jet, held over the box's top by
+the fluid's tension where the experiment's separates, lands on the H1 line; docs/spheric.md).
 """
 
 import numpy as np
@@ -45,7 +46,8 @@ def test_arrivals_within_30_ms_from_the_reservoirs_origin(spheric):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="0.39 s early at 18 particles per depth: issue 21 open")
+@pytest.mark.xfail(strict=True, reason="0.39 s early at 18 particles per depth, the jet held over "
+                   "the box by the fluid's tension: issue 21 open")
 def test_h1_arrival_within_30_ms(spheric):
     a = spheric["arrival"]["H1"]
     assert abs(a["simulation_origin_from_H4"] - a["experiment"]) <= 0.03
