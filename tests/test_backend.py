@@ -247,7 +247,7 @@ STEPS = {
                         {"walls": True}),
     "mdbc leapfrog": (DAMBREAK, ["boundaries.model=mdbc", "time.integrator=leapfrog"],
                       LEAPFROG_FIRST + LEAPFROG, LEAPFROG, {"walls": True}),
-    "wavetank symplectic": (WAVETANK, [], SYMPLECTIC, SYMPLECTIC,
+    "wavetank symplectic": (WAVETANK, ["time.integrator=symplectic"], SYMPLECTIC, SYMPLECTIC,
                             {"motions": True, "damping": True}),
     "wavetank verlet": (WAVETANK, ["time.integrator=verlet"], VERLET, VERLET,
                         {"motions": True, "damping": True}),

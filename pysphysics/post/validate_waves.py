@@ -31,11 +31,13 @@ MEASURE_PERIODS = 4
 
 #: the wave cases' physics until the standing-wave study of docs/waves.md (artificial viscosity
 #: alpha = 0.01 on fluid and walls, Fourtakas diffusion, h = 1.7 dx, c0 = 10 sqrt(gh)), with
-#: which the runs of DOCUMENTED_RUNS and the propagation tables were measured; the cases now run
-#: water's viscosity, Antuono's diffusion, h = 2.5 dx and c0 = 15 sqrt(gh)
+#: which the runs of DOCUMENTED_RUNS and the propagation tables were measured, symplectic in
+#: float64 unless a run says otherwise; the cases now run water's viscosity, Antuono's diffusion,
+#: h = 2.5 dx, c0 = 15 sqrt(gh), Verlet in float32
 EARLIER_WAVE_PHYSICS = ("physics.viscosity=artificial", "physics.artificial.alpha=0.01",
                         "physics.density_diffusion=fourtakas", "resolution.h_factor=1.7",
-                        "fluid.c0_coefficient=10.0")
+                        "fluid.c0_coefficient=10.0", "time.integrator=symplectic",
+                        "physics.precision=float64")
 
 
 #: The runs of docs/waves.md, by (paddle, kh): particles per depth, extra case overrides, and the
