@@ -63,8 +63,7 @@ def run_variant(name: str, sets: list[str], depth_particles: int, out: Path,
 def row(name: str, depth_particles: int, r: dict, summary: dict) -> str:
     """One table row from :func:`compare`'s figures and the run's summary."""
     def arrival(fig, key="simulation"):
-        shifted = fig.get(f"{key}_origin_from_H4" if key == "simulation"
-                          else "arrival_simulation_origin_from_H4")
+        shifted = fig.get(f"{key}_origin_from_H4")
         return f"{fig[key]:.3f} / {shifted:.3f}" if shifted is not None else f"{fig[key]:.3f}"
 
     a, p1, low = r["arrival"], r["P1"], r.get("P1_low")

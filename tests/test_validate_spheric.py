@@ -148,3 +148,24 @@ def test_the_analog_studys_row_reads_a_finished_run_without_running_it(tmp_path,
     h3 = r["arrival"]["H3"]
     assert cells[4] == f"{h3['simulation']:.3f} / {h3['simulation_origin_from_H4']:.3f}"
     assert cells[7] == "20.0"  # the H4 lag in ms
+
+
+def test_a_run_with_none_of_the_experiments_gauges_is_told_so(tmp_path, capsys):
+    """Gauges elsewhere (another case's run): a clear error and exit 2, not an empty table."""
+    g = tmp_path / "gauges"
+    g.mkdir()
+    t = np.arange(0.0, 0.5, 0.001)
+    _write(g / "surface.csv", ["time [s]", "z_surface [m] at x=3.1"], [t, np.zeros_like(t)])
+    _write(g / "sensors.csv", ["time [s]", "p [Pa] at x=2.0 z=0.5 +x"], [t, np.zeros_like(t)])
+    assert vs.main([str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "no gauge stands where the experiment's do" in err and "x = 0.496" in err
+    assert not (tmp_path / "spheric.json").exists()
+
+
+def test_gauge_columns_carry_their_coordinates():
+    from pysphysics.io.gauges import _coord_text, column_coordinate
+
+    name = f"p [Pa] at {_coord_text((0.8245, 0.471, 0.021), 'xyz')} +x"
+    assert [column_coordinate(name, a) for a in "xyz"] == [0.8245, 0.471, 0.021]
+    assert np.isnan(column_coordinate("p [Pa] at P1", "x"))

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -80,6 +81,13 @@ def sensor_points(centre, normal: tuple[int, float], diameter: float, spacing: f
 def _coord_text(p, axes) -> str:
     """'x=0.5 z=0.1': column names without commas, so any CSV reader splits them right."""
     return " ".join(f"{a}={c:.6g}" for a, c in zip(axes, p))
+
+
+def column_coordinate(column: str, axis: str) -> float:
+    """The ``axis`` coordinate a column name carries (``p [Pa] at x=0.8245 z=0.021 +x``, as
+    :func:`_coord_text` writes it), NaN where it carries none."""
+    m = re.search(rf"\b{axis}=([-+0-9.eE]+)", column)
+    return float(m.group(1)) if m else float("nan")
 
 
 @dataclass

@@ -25,13 +25,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
+import sys
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-from ..io.gauges import PROBES_FILE, SENSORS_FILE, SURFACE_FILE, read_gauges
+from ..io.gauges import (PROBES_FILE, SENSORS_FILE, SURFACE_FILE, column_coordinate,
+                         read_gauges)
 
 DEPTH = 0.55  # m, initial water depth
 ARRIVAL_HEIGHT = 0.01  # m
@@ -68,19 +69,12 @@ SENSOR_XZ = {"P1": (0.8245, 0.021), "P2": (0.8245, 0.061), "P3": (0.8245, 0.101)
 POSITION_TOL = 0.005  # m: a gauge within this of an experiment's gauge is that gauge
 
 
-def _coordinate(column: str, axis: str) -> float:
-    """The ``axis``'s coordinate in a gauge column's name (``... at x=0.8245 z=0.021 +x``), NaN
-    where the name has none (older records: ``at P1``)."""
-    m = re.search(rf"\b{axis}=([-+0-9.eE]+)", column)
-    return float(m.group(1)) if m else float("nan")
-
-
 def _by_position(columns: dict, places: dict, axes: str) -> dict | None:
     """{experiment name: column} for the columns whose position (the ``axes`` of their names) is
     within :data:`POSITION_TOL` of a gauge of ``places``; None when a name carries no position."""
     found = {}
     for column, values in columns.items():
-        at = np.array([_coordinate(column, a) for a in axes])
+        at = np.array([column_coordinate(column, a) for a in axes])
         if not np.isfinite(at).all():
             return None
         for name, where in places.items():
@@ -112,6 +106,10 @@ def simulation(run_dir) -> tuple[dict, dict]:
         if len(pres) > len(P_NAMES):  # the case's sensor 3 mm above the bed on the front face
             found[LOW_SENSOR] = pres[len(P_NAMES)]
     pressures = {n: (p.time, found[n]) for n in (*P_NAMES, LOW_SENSOR) if n in found}
+    if not heights and not pressures:
+        raise ValueError(f"{run_dir}: no gauge stands where the experiment's do (wave probes at "
+                         f"x = {', '.join(f'{x:g}' for x in GAUGE_X.values())} m, sensors on the "
+                         "box's faces): is it a run of cases/spheric_test2.toml?")
     return heights, pressures
 
 
@@ -156,8 +154,8 @@ def best_lag(t_exp, y_exp, t_sim, y_sim, window=LAG_WINDOW, max_lag: float = 0.1
 def compare(run_dir, t_end: float = 2.0) -> dict:
     """The measured figures of the run against the experiment (see module docstring), for the
     gauges the run has (:func:`simulation`): the 3D case's H1-H4 and P1-P8, the 2D analog's H2,
-    H3, H4, P1. The lag of the draw-down at H4 needs the run to reach 0.45 s; its window ends at
-    ``min(t_end, 0.6 s)``."""
+    H3, H4, P1. The lag of the draw-down at H4 is fitted over 0.2 s to ``min(t_end - 0.05, 0.6)``
+    s, when that reaches 0.4 s."""
     te, exp = experiment()
     heights, pressures = simulation(run_dir)
     out = {"t_end": t_end, "rms_over_depth": {}, "arrival": {}}
@@ -291,15 +289,20 @@ def main(argv=None):
     ap.add_argument("--t-end", type=float, default=None,
                     help="compare over 0..T_END s (default: the run's record, at most 2 s)")
     a = ap.parse_args(argv)
+    try:
+        heights, pressures = simulation(a.run_dir)
+    except (OSError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     t_end = a.t_end
     if t_end is None:
-        heights, _ = simulation(a.run_dir)
-        t_end = min(2.0, max(float(t[-1]) for t, _ in heights.values()))
+        t_end = min(2.0, max(float(t[-1]) for t, _ in {**heights, **pressures}.values()))
     r = compare(a.run_dir, t_end)
     (Path(a.run_dir) / "spheric.json").write_text(json.dumps(r, indent=2) + "\n")
     plot(a.run_dir, r)
     print(table(r))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
