@@ -228,9 +228,11 @@ class CudaBackend(Backend):
             k.ghost_motion_kernel[k.launch(p.n - p.n_fluid)](
                 self.dev(walls.ghost), self.dev(walls.ghost_rest), self.dev(p.pid),
                 self.dev(p.extras[MOTION_ID]), self._cuda.to_device(moving), p.n_fluid, maps)
+        volume = self._scratch("mdbc_volume", (p.n,), np.float64)  # the fluid's m/rho read
+        k.volume_kernel[k.launch(p.n)](self.dev(p.mass), self.dev(p.rho), volume)
         kernel = self._k.mdbc_kernel(walls.kernel_id, p.dim)
         kernel[self._k.launch(p.n - p.n_fluid)](
-            self.dev(p.pos), self.dev(p.rho), self.dev(p.mass), self.dev(p.pid),
+            self.dev(p.pos), self.dev(p.rho), volume, self.dev(p.mass), self.dev(p.pid),
             self.dev(walls.ghost), p.n_fluid, s.ncell, s.reach, self._const(cells.origin),
             float(cells.inv_cell), s.fluid_start, 1.0 / walls.h, walls.kernel_alpha, walls.rho0,
             MIN_KERNEL_SUM, MIN_FIT_RATIO)

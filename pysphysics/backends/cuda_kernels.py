@@ -91,6 +91,10 @@ THREADS = 4 if SIMULATED else 128
 MAX_BLOCKS = 2 if SIMULATED else None
 
 
+#: rows of cells a particle's gather walks at most: (2 reach + 1)^(dim - 1) with reach <= 2
+MAX_ROWS = 25
+
+
 def launch(n: int, threads: int = THREADS) -> tuple[int, int]:
     """``(blocks, threads)`` for a kernel over ``n`` entries, one per thread: at most
     :data:`MAX_BLOCKS` blocks (the kernels stride over the rest), at least one (an empty grid is
@@ -191,23 +195,29 @@ def pair_kernel(kernel_id: int, viscosity_id: int, diffusion_id: int, dim: int):
 @functools.cache
 def mdbc_kernel(kernel_id: int, dim: int):
     """The mDBC wall pass (:func:`pysphysics.boundaries.mdbc.mdbc_wall_density`), one thread per
-    wall particle: its density fitted to the fluid around its ghost point."""
+    wall particle: its density fitted to the fluid (``volume``: its m/rho) around its ghost
+    point."""
     m = dim + 1  # the fit's unknowns: a compile-time size for the thread's work arrays
 
     @cuda.jit(fastmath=True)
-    def kernel(pos, rho, mass, pid, ghost, n_fluid, ncell, reach, origin, inv_cell, fluid_start,
-               inv_h, kernel_alpha, rho0, min_kernel_sum, min_fit_ratio):
+    def kernel(pos, rho, volume, mass, pid, ghost, n_fluid, ncell, reach, origin, inv_cell,
+               fluid_start, inv_h, kernel_alpha, rho0, min_kernel_sum, min_fit_ratio):
         a = cuda.local.array((m, m), np.float64)
         v = cuda.local.array(m, np.float64)
-        pos, rho, mass, pid = native(pos), native(rho), native(mass), native(pid)
-        ghost, ncell, origin = native(ghost), native(ncell), native(origin)
+        ranges = cuda.local.array((MAX_ROWS, 2), np.int64)
+        pos, rho, volume, mass = native(pos), native(rho), native(volume), native(mass)
+        pid, ghost, ncell, origin = native(pid), native(ghost), native(ncell), native(origin)
         fluid_start = native(fluid_start)
+        nrows = (2 * reach + 1) ** (dim - 1)
         for b in range(n_fluid + cuda.grid(1), rho.size, cuda.gridsize(1)):
             ghost_cell = ghost_cell_of(ghost, pid[b], origin, inv_cell, ncell, dim)
-            rho[b] = _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost,
-                                          ghost_cell, ncell, reach, fluid_start, inv_h,
-                                          kernel_alpha, rho0, min_kernel_sum, min_fit_ratio, a,
-                                          v)[0]
+            if ghost_cell < 0:  # a NaN ghost: out of the fluid's reach
+                rho[b] = rho0
+                continue
+            fill_row_ranges(ghost_cell, ncell, dim, fluid_start, reach, nrows, ranges)
+            rho[b] = _fitted_wall_density(kernel_id, dim, b, pos, volume, mass, pid, ghost,
+                                          ranges, nrows, inv_h, kernel_alpha, rho0,
+                                          min_kernel_sum, min_fit_ratio, a, v)[0]
 
     return kernel
 
@@ -264,10 +274,6 @@ def filter_kernel(name: str, kernel_id: int, dim: int):
                                           fluid_start, boundary_start, inv_h, kernel_alpha)
 
     return kernel
-
-
-#: rows of cells a particle's gather walks at most: (2 reach + 1)^(dim - 1) with reach <= 2
-MAX_ROWS = 25
 
 
 @functools.cache
@@ -608,8 +614,8 @@ def ptx_signatures(dim: int, real_type, kernels=None) -> list:
                                          i8, r1, r1, r2, r1)))
     for k in KERNELS.names if kernels is None else kernels:
         fn = mdbc_kernel(KERNELS.code(k), dim)
-        out.append((fn.py_func, (v2, v1, v1, i8[:], v2, i8, i8[:], i8, v1, f8, i8[:], f8, f8, f8,
-                                 f8, f8)))
+        out.append((fn.py_func, (v2, v1, v1, v1, i8[:], v2, i8, i8[:], i8, v1, f8, i8[:], f8, f8,
+                                 f8, f8, f8)))
         for visc in ("artificial", "laminar", "none"):
             fn = body_force_kernel(KERNELS.code(k), VISCOSITIES.code(visc), dim)
             out.append((fn.py_func, (v2, v2, v1, v1, v1, v1, i8[:], i8[:], i8, i8[:], i8, i8[:],

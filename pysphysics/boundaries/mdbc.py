@@ -55,7 +55,7 @@ from numba import get_num_threads, literally, njit, prange
 from ..jit import CHUNK, INLINE, PARALLEL, Specialised
 from ..kernels import kernel_value
 from ..linalg import solve_small
-from ..neighbours import _cell_of, cell_coords, row_range
+from ..neighbours import _cell_of, fill_row_ranges
 from .motion import MOTION_ID, MOTION_REF
 
 #: Below this kernel sum sum_j V_j W_gj at the ghost (1 for a ghost deep in the fluid, about 0.5 on
@@ -213,13 +213,15 @@ def ghost_cell_of(ghost, k, origin, inv_cell, ncell, dim):
 
 
 @njit(**INLINE)
-def _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ghost_cell, ncell, reach,
-                         fluid_start, inv_h, kernel_alpha, rho0, min_kernel_sum, min_fit_ratio,
-                         a, v):
+def _fitted_wall_density(kernel_id, dim, b, pos, volume, mass, pid, ghost, ranges, nrows, inv_h,
+                         kernel_alpha, rho0, min_kernel_sum, min_fit_ratio, a, v):
     """The mDBC density of wall particle ``b`` (see :func:`mdbc_wall_density`) and whether any
     fluid particle is in the rows of cells around its ghost (False: the density is ``rho0``);
-    ``ghost_cell``: :func:`ghost_cell_of` its ghost; ``a`` and ``v`` are (dim + 1)^2 and dim + 1
-    work arrays, overwritten.
+    ``ranges``: the fluid block's index ranges of the ``nrows`` rows of cells around the ghost's
+    cell (:func:`pysphysics.neighbours.fill_row_ranges` of :func:`ghost_cell_of`, a cell >= 0:
+    the caller gives a NaN ghost ``rho0``); ``volume``: m_j/rho_j of the fluid, so that a
+    candidate costs one square root and no division; ``a`` and ``v`` are (dim + 1)^2 and
+    dim + 1 work arrays, overwritten.
 
     The moments are summed here, not shared with the MLS filter's
     (:func:`pysphysics.filters.mls_density`): this fit sums x_j - x_g in units of h over the
@@ -227,14 +229,10 @@ def _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ghost_ce
     both blocks into every entry. A shared accumulation would change one of them's rounding.
     Only the solve (:func:`pysphysics.linalg.solve_small`) is shared.
     """
-    nrows = (2 * reach + 1) ** (dim - 1)
-    if ghost_cell < 0:  # a NaN ghost: out of the fluid's reach
-        return rho0, False
     k = pid[b]
     gx = ghost[0, k]
     gy = ghost[1, k]
     gz = ghost[dim - 1, k]
-    cc = cell_coords(ghost_cell, ncell, dim)
     # moments of the kernel-weighted linear fit, positions in units of h
     s0 = 0.0
     sx = 0.0
@@ -252,7 +250,8 @@ def _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ghost_ce
     mz = 0.0
     wet = False
     for row in range(nrows):
-        j0, j1 = row_range(cc, row, ncell, dim, fluid_start, reach)
+        j0 = ranges[row, 0]
+        j1 = ranges[row, 1]
         wet = wet or j1 > j0
         for j in range(np.uint64(j0), np.uint64(j1)):
             rx = (pos[0, j] - gx) * inv_h
@@ -264,7 +263,7 @@ def _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ghost_ce
                 q2 += ry * ry
             w = kernel_value(kernel_id, math.sqrt(q2), kernel_alpha)  # np.sqrt: no CUDA lowering
             mw = mass[j] * w
-            vw = mw / rho[j]
+            vw = volume[j] * w
             s0 += vw
             sx += vw * rx
             sz += vw * rz
@@ -313,11 +312,12 @@ def _fitted_wall_density(kernel_id, dim, b, pos, rho, mass, pid, ghost, ghost_ce
 
 
 @njit(**PARALLEL)
-def mdbc_wall_density(kernel_id, dim, pos, rho, mass, pid, ghost, n_fluid, nthreads, ncell, reach,
-                      origin, inv_cell, fluid_start, h, kernel_alpha, rho0, min_kernel_sum,
-                      min_fit_ratio, passive):
+def mdbc_wall_density(kernel_id, dim, pos, rho, volume, mass, pid, ghost, n_fluid, nthreads,
+                      ncell, reach, origin, inv_cell, fluid_start, h, kernel_alpha, rho0,
+                      min_kernel_sum, min_fit_ratio, passive):
     """Set ``rho[b]`` of every wall particle ``b >= n_fluid`` from the fluid around its ghost point
-    ``ghost[:, pid[b]]`` (module docstring). Reads the fluid block only. A wall with
+    ``ghost[:, pid[b]]`` (module docstring). Reads the fluid block only: its positions, masses
+    and ``volume`` m/rho (n_fluid or more). A wall with
     ``passive[b]`` 1 (``passive`` of size 0: none) keeps its density: a parallel run's halo
     copy, which takes its owner's.
 
@@ -325,31 +325,37 @@ def mdbc_wall_density(kernel_id, dim, pos, rho, mass, pid, ghost, n_fluid, nthre
     walls are a few regions of the wall block, which halves would give to one thread. The walls
     of a cell are consecutive and their ghosts mostly share a cell: once a ghost's rows of cells
     hold no fluid, the next walls whose ghosts are in that cell get ``rho0`` (what the search
-    gives them) without searching.
+    gives them) without searching; the others reuse its rows' index ranges.
     """
     kernel_id = literally(kernel_id)
     dim = literally(dim)
     n = rho.size
     inv_h = 1.0 / h
     masked = passive.size > 0
+    nrows = (2 * reach + 1) ** (dim - 1)
     nchunks = (n - n_fluid + CHUNK - 1) // CHUNK
     for t in prange(nthreads):
         a = np.empty((dim + 1, dim + 1))  # the fit's system, per thread
         v = np.empty(dim + 1)
+        ranges = np.empty((nrows, 2), dtype=np.int64)  # of the last ghost cell searched
         for chunk in range(t, nchunks, nthreads):
             lo = n_fluid + chunk * CHUNK
             dry_cell = -1
+            ranged_cell = -1
             for b in range(lo, min(lo + CHUNK, n)):
                 if masked and passive[b]:
                     continue
                 ghost_cell = ghost_cell_of(ghost, pid[b], origin, inv_cell, ncell, dim)
-                if ghost_cell == dry_cell:  # also a NaN ghost (-1): rho0, as the fit gives it
+                if ghost_cell == dry_cell or ghost_cell < 0:  # no fluid near, or a NaN ghost
                     rho[b] = rho0
                     continue
+                if ghost_cell != ranged_cell:
+                    ranged_cell = ghost_cell
+                    fill_row_ranges(ghost_cell, ncell, dim, fluid_start, reach, nrows, ranges)
                 rho[b], wet = _fitted_wall_density(
-                    kernel_id, dim, b, pos, rho, mass, pid, ghost, ghost_cell, ncell, reach,
-                    fluid_start, inv_h, kernel_alpha, rho0, min_kernel_sum, min_fit_ratio, a, v)
-                if not wet and ghost_cell >= 0:
+                    kernel_id, dim, b, pos, volume, mass, pid, ghost, ranges, nrows, inv_h,
+                    kernel_alpha, rho0, min_kernel_sum, min_fit_ratio, a, v)
+                if not wet:
                     dry_cell = ghost_cell
 
 
@@ -372,6 +378,7 @@ class ModifiedDynamicBoundary:
         self.kernel_alpha = float(kernel_alpha)
         self.rho0 = float(rho0)
         self._pass = None  # the compiled pass, specialised on (kernel, dim) at the first call
+        self._volume = np.empty(0)  # the fluid's m/rho, made anew at each pass
 
     @classmethod
     def for_scene(cls, scene, n_fluid: int, kernel_id: int, h: float, kernel_alpha: float,
@@ -433,7 +440,12 @@ class ModifiedDynamicBoundary:
             self.follow_motions(particles)
         if self._pass is None:
             self._pass = Specialised(mdbc_wall_density, self.kernel_id, particles.dim)
-        self._pass(particles.pos, particles.rho, particles.mass, particles.pid, self.ghost,
+        nf = particles.n_fluid
+        if self._volume.shape != (nf,):
+            self._volume = np.empty(nf)
+        np.divide(particles.mass[:nf], particles.rho[:nf], out=self._volume)
+        self._pass(particles.pos, particles.rho, self._volume, particles.mass, particles.pid,
+                   self.ghost,
                    particles.n_fluid, get_num_threads(), cells.ncell, cells.reach, cells.origin,
                    cells.inv_cell, cells.fluid_start, self.h, self.kernel_alpha, self.rho0,
                    MIN_KERNEL_SUM, MIN_FIT_RATIO, _NO_PASSIVE if passive is None else passive)

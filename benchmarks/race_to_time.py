@@ -1,0 +1,136 @@
+"""A case run to a simulated time by this tree and by a baseline revision, in ONE process.
+
+    python benchmarks/race_to_time.py [--baseline 6d6e985] [--case spheric_test2.toml]
+                                      [--t-end 2.0] [--slice 0.02] [--threads 2] [--set KEY=VALUE]
+
+Issue 22 asks for the default SPHERIC Benchmark 2 case to t = 2 s on 2 threads at least 2x faster
+than the main of the day it was filed, the two measured in the same run. Both packages build the
+case from the tree's case file (``ab_in_process.export_baseline`` gives the baseline its own name
+and numba cache), check that they compute the same rates of the same state, and then advance
+their simulations in alternating slices of ``--slice`` seconds of simulated time until both reach
+``--t-end``: each side meets the machine as it is within a slice of the other, which on a VM whose
+speed drifts by +-30 % from minute to minute (benchmarks/NOTES.md) is the only fair way to put two
+long runs side by side. The first slice of each side (its compilation, or the load of its numba
+cache) is reported apart and not counted.
+
+It prints the CPU, the load average before and after, each side's steps and wall time, the ratio
+over the whole run and over each fifth of it (the flow, and so the cost of a step, changes as the
+dam breaks), and each side's fluid left in the tank at the end. Observers (gauges, output) are not
+run: what is timed is the solver's step loop, ``Simulation.advance``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import ab_in_process as ab  # noqa: E402  (the baseline export and the rate comparison)
+
+REPO = ab.REPO
+
+
+def cpu_name() -> str:
+    """The CPU model, family and model numbers from /proc/cpuinfo (what ``lscpu`` prints)."""
+    fields = {}
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            key, _, value = line.partition(":")
+            fields.setdefault(key.strip(), value.strip())
+    except OSError:
+        return platform.processor() or "unknown CPU"
+    flags = fields.get("flags", "").split()
+    vector = "AVX-512" if "avx512f" in flags else ("AVX2" if "avx2" in flags else "no AVX2")
+    return (f"{fields.get('model name', '?')}, family {fields.get('cpu family', '?')} model "
+            f"{fields.get('model', '?')}, {os.cpu_count()} CPUs, {vector}")
+
+
+def fifths(slices: list, t_end: float) -> list:
+    """Sum the (end time, wall time) slices into the five fifths of [0, t_end]."""
+    out = [0.0] * 5
+    for t, wall in slices:
+        out[min(4, int(5.0 * (t - 1e-12) / t_end))] += wall
+    return out
+
+
+def race(sims: dict, t_end: float, slice_s: float) -> dict:
+    """Advance every simulation of ``sims`` in alternating slices to ``t_end``; returns per side
+    the first slice's wall time, the rest's (end time, wall time) slices and the steps taken."""
+    out = {side: {"first": 0.0, "slices": [], "steps0": sim.step_count}
+           for side, sim in sims.items()}
+    k = 0
+    while any(sim.time < t_end for sim in sims.values()):
+        k += 1
+        target = min(t_end, k * slice_s)
+        for side, sim in sims.items():
+            t0 = time.perf_counter()
+            while sim.time < target:
+                sim.advance(target)
+            wall = time.perf_counter() - t0
+            if k == 1:
+                out[side]["first"] = wall
+                out[side]["steps1"] = sim.step_count
+            else:
+                out[side]["slices"].append((target, wall))
+    for side, sim in sims.items():
+        out[side]["steps"] = sim.step_count - out[side]["steps1"]
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--baseline", default="6d6e985",
+                    help="git revision to race (default: main when issue 22 was filed)")
+    ap.add_argument("--case", default="spheric_test2.toml", help="a file of cases/")
+    ap.add_argument("--t-end", type=float, default=2.0, help="simulated time (s)")
+    ap.add_argument("--slice", type=float, default=0.02, help="simulated seconds per turn")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a case override, for both sides")
+    a = ap.parse_args(argv)
+    tree = {m: importlib.import_module(f"pysphysics.{m}") for m in ("assemble", "io.casefile",
+                                                                     "jit")}
+    tree["jit"].set_threads(a.threads)
+    load_before = os.getloadavg()
+    with tempfile.TemporaryDirectory(prefix="race_to_time_") as tmp:
+        commit = ab.export_baseline(a.baseline, Path(tmp))
+        sys.path.insert(0, tmp)
+        base = {m: importlib.import_module(f"{ab.BASELINE_NAME}.{m}")
+                for m in ("assemble", "io.casefile")}
+        case = REPO / "cases" / a.case
+        sims = {side: mods["assemble"].build(mods["io.casefile"].load_case(case, a.set)).simulation
+                for side, mods in (("baseline", base), ("tree", tree))}
+        head = ab.subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+                                 capture_output=True, text=True).stdout.strip()
+        print(f"{a.case} {' '.join(a.set)} to t = {a.t_end:g} s, {a.threads} thread(s), "
+              f"slices of {a.slice:g} s; baseline {a.baseline} ({commit}) against the tree "
+              f"(HEAD {head} and its working changes)")
+        print(f"CPU: {cpu_name()}; load average before {load_before[0]:.2f}")
+        print(f"particles {sims['tree'].particles.n} ({sims['tree'].particles.n_fluid} fluid)")
+        result = race(sims, a.t_end, a.slice)
+        same = ab.same_rates(sims["baseline"], sims["tree"])
+    print(f"load average after {os.getloadavg()[0]:.2f}; the rates of the end state: {same}")
+    totals = {}
+    for side, r in result.items():
+        wall = sum(w for _, w in r["slices"])
+        totals[side] = wall
+        sim = sims[side]
+        print(f"  {side:8s} first slice {r['first']:7.1f} s (not counted); then {r['steps']} "
+              f"steps in {wall:8.1f} s ({wall / max(r['steps'], 1) * 1e3:.1f} ms a step), ended "
+              f"at t = {sim.time:.4f} s with {sim.particles.n_fluid} fluid particles")
+    parts = {side: fifths(r["slices"], a.t_end) for side, r in result.items()}
+    ratios = " ".join(f"{b / t:.2f}" if t > 0 else "-"
+                      for b, t in zip(parts["baseline"], parts["tree"]))
+    print(f"  baseline / tree wall time: x{totals['baseline'] / totals['tree']:.2f} over the run; "
+          f"per fifth of [0, {a.t_end:g}] s: {ratios}")
+    return totals
+
+
+if __name__ == "__main__":
+    main()
