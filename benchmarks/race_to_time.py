@@ -15,7 +15,8 @@ cache) is reported apart and not counted.
 
 It prints the CPU, the load average before and after, each side's steps and wall time, the ratio
 over the whole run and over each fifth of it (the flow, and so the cost of a step, changes as the
-dam breaks), and each side's fluid left in the tank at the end. Observers (gauges, output) are not
+dam breaks), and each side's fluid particles at the end (the SPHERIC tank's roof is open: water
+thrown over it leaves the run). Observers (gauges, output) are not
 run: what is timed is the solver's step loop, ``Simulation.advance``.
 """
 
@@ -59,9 +60,10 @@ def fifths(slices: list, t_end: float) -> list:
     return out
 
 
-def race(sims: dict, t_end: float, slice_s: float) -> dict:
+def race(sims: dict, t_end: float, slice_s: float, progress: bool = False) -> dict:
     """Advance every simulation of ``sims`` in alternating slices to ``t_end``; returns per side
-    the first slice's wall time, the rest's (end time, wall time) slices and the steps taken."""
+    the first slice's wall time, the rest's (end time, wall time) slices and the steps taken.
+    ``progress``: print each side's wall time so far at every tenth of ``t_end``."""
     out = {side: {"first": 0.0, "slices": [], "steps0": sim.step_count}
            for side, sim in sims.items()}
     k = 0
@@ -78,6 +80,11 @@ def race(sims: dict, t_end: float, slice_s: float) -> dict:
                 out[side]["steps1"] = sim.step_count
             else:
                 out[side]["slices"].append((target, wall))
+        if progress and int(10 * target / t_end + 1e-9) > int(10 * (target - slice_s) / t_end
+                                                             + 1e-9):
+            print(f"  t = {target:.3f} s: " + ", ".join(
+                f"{side} {sum(w for _, w in r['slices']):.1f} s" for side, r in out.items()),
+                flush=True)
     for side, sim in sims.items():
         out[side]["steps"] = sim.step_count - out[side]["steps1"]
     return out
@@ -112,10 +119,11 @@ def main(argv=None):
               f"slices of {a.slice:g} s; baseline {a.baseline} ({commit}) against the tree "
               f"(HEAD {head} and its working changes)")
         print(f"CPU: {cpu_name()}; load average before {load_before[0]:.2f}")
-        print(f"particles {sims['tree'].particles.n} ({sims['tree'].particles.n_fluid} fluid)")
-        result = race(sims, a.t_end, a.slice)
-        same = ab.same_rates(sims["baseline"], sims["tree"])
-    print(f"load average after {os.getloadavg()[0]:.2f}; the rates of the end state: {same}")
+        print(f"particles {sims['tree'].particles.n} ({sims['tree'].particles.n_fluid} fluid); "
+              f"the rates of the first state: {ab.same_rates(sims['baseline'], sims['tree'])}",
+              flush=True)
+        result = race(sims, a.t_end, a.slice, progress=True)
+    print(f"load average after {os.getloadavg()[0]:.2f}")
     totals = {}
     for side, r in result.items():
         wall = sum(w for _, w in r["slices"])

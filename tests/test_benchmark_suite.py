@@ -199,3 +199,33 @@ def test_in_process_ab_exports_a_baseline_package_of_its_own(tmp_path):
     a = {"acc": np.array([1.0, -2.0])}
     assert ab_in_process.difference(a, {"acc": a["acc"].copy()}) == "bit-identical"
     assert "1.0e-01" in ab_in_process.difference(a, {"acc": np.array([1.0, -1.8])})
+
+
+class _FakeSimulation:
+    """What race_to_time.race reads of a simulation: time, step_count and advance(until), with a
+    fixed step."""
+
+    def __init__(self, dt):
+        self.time, self.step_count, self.dt = 0.0, 0, dt
+
+    def advance(self, until):
+        self.time = min(until, self.time + self.dt)
+        self.step_count += 1
+
+
+def test_race_to_time_takes_turns_to_the_end_and_splits_the_wall_time_into_fifths():
+    """benchmarks/race_to_time.py: both sides reach t_end in alternating slices, the first slice
+    (compilation) is kept apart, the steps after it are counted per side, and the fifths of the
+    run add up to its slices' wall time."""
+    import race_to_time
+
+    sims = {"baseline": _FakeSimulation(0.003), "tree": _FakeSimulation(0.007)}
+    out = race_to_time.race(sims, t_end=0.1, slice_s=0.02)
+    assert all(abs(s.time - 0.1) < 1e-12 for s in sims.values())
+    for side, sim in sims.items():
+        r = out[side]
+        assert [t for t, _ in r["slices"]] == pytest.approx([0.04, 0.06, 0.08, 0.1])
+        assert r["steps"] == sim.step_count - r["steps1"] > 0
+    assert out["baseline"]["steps"] > out["tree"]["steps"]  # the smaller step takes more of them
+    parts = race_to_time.fifths([(0.02, 1.0), (0.04, 2.0), (0.1, 4.0)], 0.1)
+    assert parts == [1.0, 2.0, 0.0, 0.0, 4.0] and sum(parts) == 7.0
