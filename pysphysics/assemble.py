@@ -227,8 +227,7 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
     walls = None
     if wall_model.data["wall_pass"] is not None:
         walls = wall_model.data["wall_pass"].for_scene(scene, particles.n_fluid, scheme.kernel_id,
-                                                       h, scheme.kernel_alpha, fl.rho0, support,
-                                                       precision=scheme.precision)
+                                                       h, scheme.kernel_alpha, fl.rho0, support)
         for shape, body in zip(shapes, bodies):  # their ghosts through their own surface
             own = np.flatnonzero(scene.boundary_motion == body.motion_id)
             walls.add_body(particles.n_fluid + own, ghost_points(shape, scene.boundary[own]),

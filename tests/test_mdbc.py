@@ -73,31 +73,6 @@ def test_wall_density_continues_a_linear_fluid_density(repo):
     assert np.all(p.rho[nf:][dry] == case.fluid.rho0)
 
 
-@pytest.mark.parametrize("offset", [0.0, 1.0e4])
-def test_float32_fit_gives_the_float64_wall_density_even_far_from_the_origin(repo, offset):
-    """With ``physics.precision = "float32"`` the fit's sums run in float32 over positions
-    relative to the grid's centre: the wall densities of a linear fluid density are the float64
-    fit's to float32 round-off, also with the tank 10 km from the origin (float32 positions
-    there would be 1 mm apart: without the shift to the centre the densities differ by 2e-2
-    kg/m^3 there, against 8e-4 with it)."""
-    out = {}
-    for precision in ("float64", "float32"):
-        case, setup = _still(repo, "mdbc", f"physics.precision={precision}")
-        sim, p = setup.simulation, setup.particles
-        nf = p.n_fluid
-        assert sim.walls.precision == precision
-        H = setup.scene.water_height
-        p.rho[:nf] = 1000.0 + 30.0 * (H - p.pos[-1, :nf]) + 20.0 * p.pos[0, :nf]
-        for a in (p.pos, sim.walls.ghost, sim.cells.origin, sim.cells.centre):
-            a += offset  # the whole tank moved (the cells' numbering unchanged)
-        sim.walls.apply(p, sim.cells)
-        out[precision] = p.rho[nf:].copy()
-    wet = out["float64"] > 1000.0
-    assert wet.sum() > 50
-    np.testing.assert_allclose(out["float32"], out["float64"], rtol=0, atol=2e-3)
-    assert np.array_equal(out["float32"][~wet], out["float64"][~wet])  # rho0 where dry
-
-
 def test_wall_density_never_below_rho0(repo):
     case, setup = _still(repo, "mdbc")
     sim, p = setup.simulation, setup.particles

@@ -44,7 +44,7 @@ from numba.extending import overload
 
 from ..bodies import body_particle_force
 from ..boundaries.damping import relaxation
-from ..boundaries.mdbc import _fitted_wall_density, ghost_and_offset, ghost_cell_of
+from ..boundaries.mdbc import _fitted_wall_density, ghost_cell_of
 from ..eos import pressure_terms
 from ..filters import mls_particle, shepard_particle
 from ..gradients import density_gradient_particle
@@ -196,7 +196,7 @@ def pair_kernel(kernel_id: int, viscosity_id: int, diffusion_id: int, dim: int):
 def mdbc_kernel(kernel_id: int, dim: int):
     """The mDBC wall pass (:func:`pysphysics.boundaries.mdbc.mdbc_wall_density`), one thread per
     wall particle: its density fitted to the fluid (``volume``: its m/rho) around its ghost
-    point, its sums in float64 in either precision of the pair loop."""
+    point."""
     m = dim + 1  # the fit's unknowns: a compile-time size for the thread's work arrays
 
     @cuda.jit(fastmath=True)
@@ -205,9 +205,6 @@ def mdbc_kernel(kernel_id: int, dim: int):
         a = cuda.local.array((m, m), np.float64)
         v = cuda.local.array(m, np.float64)
         ranges = cuda.local.array((MAX_ROWS, 2), np.int64)
-        no_centre = cuda.local.array(3, np.float64)  # the sums in float64: no shift
-        for d in range(3):
-            no_centre[d] = 0.0
         pos, rho, volume, mass = native(pos), native(rho), native(volume), native(mass)
         pid, ghost, ncell, origin = native(pid), native(ghost), native(ncell), native(origin)
         fluid_start = native(fluid_start)
@@ -218,9 +215,7 @@ def mdbc_kernel(kernel_id: int, dim: int):
                 rho[b] = rho0
                 continue
             fill_row_ranges(ghost_cell, ncell, dim, fluid_start, reach, nrows, ranges)
-            ghost_at, offset = ghost_and_offset(ghost, pid[b], pos, b, no_centre, inv_h, inv_h,
-                                                dim)
-            rho[b] = _fitted_wall_density(kernel_id, dim, ghost_at, offset, pos, volume, mass,
+            rho[b] = _fitted_wall_density(kernel_id, dim, b, pos, volume, mass, pid, ghost,
                                           ranges, nrows, inv_h, kernel_alpha, rho0,
                                           min_kernel_sum, min_fit_ratio, a, v)[0]
 

@@ -52,7 +52,7 @@ import math
 import numpy as np
 from numba import get_num_threads, literally, njit, prange
 
-from ..jit import CHUNK, INLINE, PARALLEL, SERIAL, Specialised, real
+from ..jit import CHUNK, INLINE, PARALLEL, Specialised
 from ..kernels import kernel_value
 from ..linalg import solve_small
 from ..neighbours import _cell_of, fill_row_ranges
@@ -213,20 +213,15 @@ def ghost_cell_of(ghost, k, origin, inv_cell, ncell, dim):
 
 
 @njit(**INLINE)
-def _fitted_wall_density(kernel_id, dim, ghost_at, wall_offset, pos, volume, mass, ranges, nrows,
-                         inv_h, kernel_alpha, rho0, min_kernel_sum, min_fit_ratio, a, v):
-    """The mDBC density of one wall particle (see :func:`mdbc_wall_density`) and whether any
-    fluid particle is in the rows of cells around its ghost (False: the density is ``rho0``),
-    for every backend.
-
-    ``ghost_at``: the ghost point (x, y, z) in the frame and precision of ``pos``;
-    ``wall_offset``: (x_b - x_g) / h of the wall particle, in float64; ``pos``, ``mass`` and
-    ``volume`` (m/rho): the fluid's, in the fit's precision (``inv_h`` and ``kernel_alpha``
-    too): float64, or float32 with positions relative to the domain's centre, where the moments'
-    sums run 8 to a vector. ``ranges``: the fluid block's index ranges of the ``nrows`` rows of
-    cells around the ghost's cell (:func:`pysphysics.neighbours.fill_row_ranges`); ``a`` and
-    ``v`` are (dim + 1)^2 and dim + 1 float64 work arrays, overwritten: the fit is solved in
-    float64 whatever the sums' precision.
+def _fitted_wall_density(kernel_id, dim, b, pos, volume, mass, pid, ghost, ranges, nrows, inv_h,
+                         kernel_alpha, rho0, min_kernel_sum, min_fit_ratio, a, v):
+    """The mDBC density of wall particle ``b`` (see :func:`mdbc_wall_density`) and whether any
+    fluid particle is in the rows of cells around its ghost (False: the density is ``rho0``);
+    ``ranges``: the fluid block's index ranges of the ``nrows`` rows of cells around the ghost's
+    cell (:func:`pysphysics.neighbours.fill_row_ranges` of :func:`ghost_cell_of`, a cell >= 0:
+    the caller gives a NaN ghost ``rho0``); ``volume``: m_j/rho_j of the fluid, so that a
+    candidate costs one square root and no division; ``a`` and ``v`` are (dim + 1)^2 and
+    dim + 1 work arrays, overwritten.
 
     The moments are summed here, not shared with the MLS filter's
     (:func:`pysphysics.filters.mls_density`): this fit sums x_j - x_g in units of h over the
@@ -234,23 +229,25 @@ def _fitted_wall_density(kernel_id, dim, ghost_at, wall_offset, pos, volume, mas
     both blocks into every entry. A shared accumulation would change one of them's rounding.
     Only the solve (:func:`pysphysics.linalg.solve_small`) is shared.
     """
-    gx, gy, gz = ghost_at
-    # moments of the kernel-weighted linear fit, positions in units of h, in the fit's precision
-    zero = real(inv_h, 0.0)
-    s0 = zero
-    sx = zero
-    sy = zero
-    sz = zero
-    sxx = zero
-    sxy = zero
-    sxz = zero
-    syy = zero
-    syz = zero
-    szz = zero
-    m0 = zero
-    mx = zero
-    my = zero
-    mz = zero
+    k = pid[b]
+    gx = ghost[0, k]
+    gy = ghost[1, k]
+    gz = ghost[dim - 1, k]
+    # moments of the kernel-weighted linear fit, positions in units of h
+    s0 = 0.0
+    sx = 0.0
+    sy = 0.0
+    sz = 0.0
+    sxx = 0.0
+    sxy = 0.0
+    sxz = 0.0
+    syy = 0.0
+    syz = 0.0
+    szz = 0.0
+    m0 = 0.0
+    mx = 0.0
+    my = 0.0
+    mz = 0.0
     wet = False
     for row in range(nrows):
         j0 = ranges[row, 0]
@@ -260,7 +257,7 @@ def _fitted_wall_density(kernel_id, dim, ghost_at, wall_offset, pos, volume, mas
             rx = (pos[0, j] - gx) * inv_h
             rz = (pos[dim - 1, j] - gz) * inv_h
             q2 = rx * rx + rz * rz
-            ry = zero
+            ry = 0.0
             if dim == 3:
                 ry = (pos[1, j] - gy) * inv_h
                 q2 += ry * ry
@@ -284,7 +281,7 @@ def _fitted_wall_density(kernel_id, dim, ghost_at, wall_offset, pos, volume, mas
                 my += mw * ry
     if s0 <= 0.0:
         return rho0, wet
-    value = float(m0) / float(s0)
+    value = m0 / s0
     if s0 >= min_kernel_sum:
         m = dim + 1
         a[0, 0] = s0
@@ -307,39 +304,22 @@ def _fitted_wall_density(kernel_id, dim, ghost_at, wall_offset, pos, volume, mas
                 a[r, c] = a[c, r]
         if hadamard_ratio(a, m) >= min_fit_ratio and solve_small(a, v):
             # v = (rho_g, h grad rho_g); evaluate the fit at the wall particle
-            bx, by, bz = wall_offset
-            value = v[0] + v[1] * bx + v[m - 1] * bz
+            value = (v[0] + v[1] * (pos[0, b] - gx) * inv_h
+                     + v[m - 1] * (pos[dim - 1, b] - gz) * inv_h)
             if dim == 3:
-                value += v[2] * by
+                value += v[2] * (pos[1, b] - gy) * inv_h
     return max(value, rho0), wet
 
 
-@njit(**SERIAL)  # inlined by numba's IR, its tuples upset the parallel pass's array analysis
-def ghost_and_offset(ghost, k, pos, b, centre, inv_h, like, dim):
-    """Ghost point ``k`` relative to ``centre`` in the precision of ``like`` (what
-    :func:`_fitted_wall_density` reads as ``ghost_at``) and wall particle ``b``'s offset from it
-    in units of h, in float64 (``wall_offset``), for every backend."""
-    gx = ghost[0, k]
-    gz = ghost[dim - 1, k]
-    gy = ghost[1, k] if dim == 3 else 0.0
-    bx = (pos[0, b] - gx) * inv_h
-    bz = (pos[dim - 1, b] - gz) * inv_h
-    by = (pos[1, b] - gy) * inv_h if dim == 3 else 0.0
-    ghost_at = (real(like, gx - centre[0]), real(like, gy - centre[1 if dim == 3 else 0]),
-                real(like, gz - centre[dim - 1]))
-    return ghost_at, (bx, by, bz)
-
-
 @njit(**PARALLEL)
-def mdbc_wall_density(kernel_id, dim, pos, rho, fit_pos, fit_volume, fit_mass, pid, ghost, centre,
-                      n_fluid, nthreads, ncell, reach, origin, inv_cell, fluid_start, h,
-                      kernel_alpha, rho0, min_kernel_sum, min_fit_ratio, passive):
+def mdbc_wall_density(kernel_id, dim, pos, rho, volume, mass, pid, ghost, n_fluid, nthreads,
+                      ncell, reach, origin, inv_cell, fluid_start, h, kernel_alpha, rho0,
+                      min_kernel_sum, min_fit_ratio, passive):
     """Set ``rho[b]`` of every wall particle ``b >= n_fluid`` from the fluid around its ghost point
-    ``ghost[:, pid[b]]`` (module docstring). Reads the fluid block only, in the fit's precision
-    (that of ``kernel_alpha``): ``fit_pos`` its positions relative to ``centre`` (zeros in
-    float64), ``fit_volume`` m/rho and ``fit_mass`` (n_fluid or more); ``pos`` (float64) for
-    the wall particles. A wall with ``passive[b]`` 1 (``passive`` of size 0: none) keeps its
-    density: a parallel run's halo copy, which takes its owner's.
+    ``ghost[:, pid[b]]`` (module docstring). Reads the fluid block only: its positions, masses
+    and ``volume`` m/rho (n_fluid or more). A wall with
+    ``passive[b]`` 1 (``passive`` of size 0: none) keeps its density: a parallel run's halo
+    copy, which takes its owner's.
 
     Chunks of walls dealt round-robin to the ``nthreads`` threads, as in the pair loop: the wet
     walls are a few regions of the wall block, which halves would give to one thread. The walls
@@ -351,7 +331,6 @@ def mdbc_wall_density(kernel_id, dim, pos, rho, fit_pos, fit_volume, fit_mass, p
     dim = literally(dim)
     n = rho.size
     inv_h = 1.0 / h
-    fit_inv_h = real(kernel_alpha, inv_h)
     masked = passive.size > 0
     nrows = (2 * reach + 1) ** (dim - 1)
     nchunks = (n - n_fluid + CHUNK - 1) // CHUNK
@@ -373,18 +352,14 @@ def mdbc_wall_density(kernel_id, dim, pos, rho, fit_pos, fit_volume, fit_mass, p
                 if ghost_cell != ranged_cell:
                     ranged_cell = ghost_cell
                     fill_row_ranges(ghost_cell, ncell, dim, fluid_start, reach, nrows, ranges)
-                ghost_at, offset = ghost_and_offset(ghost, pid[b], pos, b, centre, inv_h,
-                                                    kernel_alpha, dim)
                 rho[b], wet = _fitted_wall_density(
-                    kernel_id, dim, ghost_at, offset, fit_pos, fit_volume, fit_mass, ranges,
-                    nrows, fit_inv_h, kernel_alpha, rho0, min_kernel_sum, min_fit_ratio, a, v)
+                    kernel_id, dim, b, pos, volume, mass, pid, ghost, ranges, nrows, inv_h,
+                    kernel_alpha, rho0, min_kernel_sum, min_fit_ratio, a, v)
                 if not wet:
                     dry_cell = ghost_cell
 
 
 _NO_PASSIVE = np.zeros(0, dtype=np.uint8)
-#: the fit's sums' float type per ``physics.precision``
-FIT_DTYPES = {"float64": np.float64, "float32": np.float32}
 
 
 class ModifiedDynamicBoundary:
@@ -394,7 +369,7 @@ class ModifiedDynamicBoundary:
     them; their ghosts in ``ghost_by_pid`` are given at the body's rest position."""
 
     def __init__(self, ghost_by_pid, kernel_id: int, h: float, kernel_alpha: float, rho0: float,
-                 moving=(), n_fluid: int = 0, precision: str = "float64"):
+                 moving=()):
         self.ghost = np.ascontiguousarray(ghost_by_pid, dtype=np.float64)  # (dim, n ids)
         self.ghost_rest = self.ghost.copy()  # moving bodies' ghosts in their rest frame
         self.moving = tuple(int(k) for k in moving)
@@ -402,33 +377,14 @@ class ModifiedDynamicBoundary:
         self.h = float(h)
         self.kernel_alpha = float(kernel_alpha)
         self.rho0 = float(rho0)
-        if precision not in FIT_DTYPES:
-            raise ValueError(f"unknown precision {precision!r}")
-        #: the moments' sums run in the pair loop's precision (``physics.precision``); the fit is
-        #: solved in float64 either way
-        self.precision = precision
         self._pass = None  # the compiled pass, specialised on (kernel, dim) at the first call
-        self._fluid = {}  # the fluid's fields in the fit's precision, remade at each pass
-        self._size_fluid(len(self.ghost), int(n_fluid))
-
-    def _size_fluid(self, dim: int, n_fluid: int) -> dict:
-        """The work arrays for ``n_fluid`` fluid particles: m/rho and, in float32, the positions
-        relative to the domain's centre and the masses (made when the count changes)."""
-        f = FIT_DTYPES[self.precision]
-        shapes = {"volume": (n_fluid,)}
-        if f != np.float64:
-            shapes.update(pos=(dim, n_fluid), mass=(n_fluid,))
-        for name, shape in shapes.items():
-            if name not in self._fluid or self._fluid[name].shape != shape:
-                self._fluid[name] = np.empty(shape, f)
-        return self._fluid
+        self._volume = np.empty(0)  # the fluid's m/rho, made anew at each pass
 
     @classmethod
     def for_scene(cls, scene, n_fluid: int, kernel_id: int, h: float, kernel_alpha: float,
-                  rho0: float, support: float, precision: str = "float64"):
+                  rho0: float, support: float):
         """Ghosts of the scene's walls (module docstring), indexed by the particle ids of
-        :meth:`ParticleSet.from_blocks` (fluid first, then the walls in the scene's order);
-        ``precision``: of the fit's sums (the pair loop's)."""
+        :meth:`ParticleSet.from_blocks` (fluid first, then the walls in the scene's order)."""
         motion = scene.boundary_motion
         moving = np.zeros(len(scene.boundary), bool) if motion is None else motion >= 0
         # a wave flume's moving walls are its paddle; a moving tank's walls keep the ghosts of
@@ -457,8 +413,7 @@ class ModifiedDynamicBoundary:
         ghost = np.full((scene.dim, n_fluid + len(g)), np.nan)
         ghost[:, n_fluid:] = g.T
         ids = () if motion is None else np.unique(motion[moving])
-        return cls(ghost, kernel_id, h, kernel_alpha, rho0, moving=ids, n_fluid=n_fluid,
-                   precision=precision)
+        return cls(ghost, kernel_id, h, kernel_alpha, rho0, moving=ids)
 
     def add_body(self, pids, ghosts, motion_id: int) -> None:
         """Give the particles ``pids`` of a floating body their ghosts at rest (m, dim), moved
@@ -485,18 +440,12 @@ class ModifiedDynamicBoundary:
             self.follow_motions(particles)
         if self._pass is None:
             self._pass = Specialised(mdbc_wall_density, self.kernel_id, particles.dim)
-        p, nf = particles, particles.n_fluid
-        work = self._size_fluid(p.dim, nf)
-        np.divide(p.mass[:nf], p.rho[:nf], out=work["volume"], casting="same_kind")
-        if self.precision == "float64":
-            fit_pos, fit_mass, centre = p.pos, p.mass, np.zeros(p.dim)
-            kernel_alpha = self.kernel_alpha
-        else:  # rounded relative to the grid's centre, as the float32 pair loop reads them
-            fit_pos, fit_mass, centre = work["pos"], work["mass"], cells.centre
-            np.subtract(p.pos[:, :nf], centre[:, None], out=fit_pos, casting="same_kind")
-            np.copyto(fit_mass, p.mass[:nf], casting="same_kind")
-            kernel_alpha = FIT_DTYPES[self.precision](self.kernel_alpha)
-        self._pass(p.pos, p.rho, fit_pos, work["volume"], fit_mass, p.pid, self.ghost, centre,
-                   nf, get_num_threads(), cells.ncell, cells.reach, cells.origin, cells.inv_cell,
-                   cells.fluid_start, self.h, kernel_alpha, self.rho0, MIN_KERNEL_SUM,
-                   MIN_FIT_RATIO, _NO_PASSIVE if passive is None else passive)
+        nf = particles.n_fluid
+        if self._volume.shape != (nf,):
+            self._volume = np.empty(nf)
+        np.divide(particles.mass[:nf], particles.rho[:nf], out=self._volume)
+        self._pass(particles.pos, particles.rho, self._volume, particles.mass, particles.pid,
+                   self.ghost,
+                   particles.n_fluid, get_num_threads(), cells.ncell, cells.reach, cells.origin,
+                   cells.inv_cell, cells.fluid_start, self.h, self.kernel_alpha, self.rho0,
+                   MIN_KERNEL_SUM, MIN_FIT_RATIO, _NO_PASSIVE if passive is None else passive)
