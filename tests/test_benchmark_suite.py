@@ -229,3 +229,31 @@ def test_race_to_time_takes_turns_to_the_end_and_splits_the_wall_time_into_fifth
     assert out["baseline"]["steps"] > out["tree"]["steps"]  # the smaller step takes more of them
     parts = race_to_time.fifths([(0.02, 1.0), (0.04, 2.0), (0.1, 4.0)], 0.1)
     assert parts == [1.0, 2.0, 0.0, 0.0, 4.0] and sum(parts) == 7.0
+
+
+def test_the_neighbour_list_prototype_lists_every_pair_within_its_radius_in_row_order():
+    """benchmarks/neighbour_list_prototype.py: the CSR list of each fluid particle's candidates
+    within a radius holds exactly the pairs an O(N^2) search finds, of the block it was built
+    from, and tells when its array is too small."""
+    import neighbour_list_prototype as proto
+    from test_neighbours import random_set
+
+    from pysphysics.neighbours import CellList
+
+    ps = random_set(3, 120, 200, seed=7)
+    h = 0.09
+    cells = CellList(np.full(3, -0.2), np.full(3, 1.2), 2.0 * h)
+    cells.sort(ps, fluid=True, boundary=True)
+    nf, radius = ps.n_fluid, 2.2 * h
+    for start, lo, hi in ((cells.fluid_start, 0, nf), (cells.boundary_start, nf, ps.n)):
+        offsets = np.zeros(nf + 1, np.int64)
+        neighbours = np.empty(nf * 200, np.int32)
+        count = proto.build_list(ps.pos, nf, cells.cell, cells.ncell, cells.reach, start,
+                                 radius**2, offsets, neighbours)
+        assert count == offsets[nf] > 0
+        for i in range(nf):
+            listed = set(neighbours[offsets[i]:offsets[i + 1]].tolist())
+            d2 = np.sum((ps.pos[:, lo:hi] - ps.pos[:, i:i + 1]) ** 2, axis=0)
+            assert listed == set((lo + np.flatnonzero(d2 < radius**2)).tolist())
+        assert proto.build_list(ps.pos, nf, cells.cell, cells.ncell, cells.reach, start,
+                                radius**2, offsets, neighbours[:count - 1]) == -1
