@@ -369,7 +369,7 @@ class ModifiedDynamicBoundary:
     them; their ghosts in ``ghost_by_pid`` are given at the body's rest position."""
 
     def __init__(self, ghost_by_pid, kernel_id: int, h: float, kernel_alpha: float, rho0: float,
-                 moving=()):
+                 moving=(), n_fluid: int = 0):
         self.ghost = np.ascontiguousarray(ghost_by_pid, dtype=np.float64)  # (dim, n ids)
         self.ghost_rest = self.ghost.copy()  # moving bodies' ghosts in their rest frame
         self.moving = tuple(int(k) for k in moving)
@@ -378,7 +378,9 @@ class ModifiedDynamicBoundary:
         self.kernel_alpha = float(kernel_alpha)
         self.rho0 = float(rho0)
         self._pass = None  # the compiled pass, specialised on (kernel, dim) at the first call
-        self._volume = np.empty(0)  # the fluid's m/rho, made anew at each pass
+        # the fluid's m/rho, made anew at each pass; sized now, so that the memory a case
+        # reports before its first step holds it
+        self._volume = np.empty(int(n_fluid))
 
     @classmethod
     def for_scene(cls, scene, n_fluid: int, kernel_id: int, h: float, kernel_alpha: float,
@@ -413,7 +415,7 @@ class ModifiedDynamicBoundary:
         ghost = np.full((scene.dim, n_fluid + len(g)), np.nan)
         ghost[:, n_fluid:] = g.T
         ids = () if motion is None else np.unique(motion[moving])
-        return cls(ghost, kernel_id, h, kernel_alpha, rho0, moving=ids)
+        return cls(ghost, kernel_id, h, kernel_alpha, rho0, moving=ids, n_fluid=n_fluid)
 
     def add_body(self, pids, ghosts, motion_id: int) -> None:
         """Give the particles ``pids`` of a floating body their ghosts at rest (m, dim), moved
