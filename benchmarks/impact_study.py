@@ -47,18 +47,24 @@ VARIANTS = {
 }
 
 
-def run_variant(name: str, sets: list[str], out: Path, threads: int) -> Path:
-    run_dir = out / name
+def run_case(case: Path, run_dir: Path, sets: list[str], threads: int, label: str) -> Path:
+    """``pysphysics run case`` with the ``--set`` overrides ``sets`` into ``run_dir``, unless it
+    already holds a finished run (summary.json with outcome "done"); returns ``run_dir``. The
+    studies' one way to run a variant (this one's and ``spheric_analog_study.py``'s)."""
     summary = run_dir / "summary.json"
     if summary.exists() and json.loads(summary.read_text()).get("outcome") == "done":
         return run_dir
-    cmd = [sys.executable, "-m", "pysphysics.cli", "run", str(CASE), "--out", str(run_dir),
+    cmd = [sys.executable, "-m", "pysphysics.cli", "run", str(case), "--out", str(run_dir),
            "--overwrite", "--threads", str(threads)]
     for s in sets:
         cmd += ["--set", s]
-    print(f"running {name}: {' '.join(sets) or '(the case)'}", file=sys.stderr, flush=True)
+    print(f"running {label}: {' '.join(sets) or '(the case)'}", file=sys.stderr, flush=True)
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
     return run_dir
+
+
+def run_variant(name: str, sets: list[str], out: Path, threads: int) -> Path:
+    return run_case(CASE, out / name, sets, threads, name)
 
 
 def table(rows: list[tuple[str, dict, dict]]) -> str:

@@ -25,7 +25,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
-import platform
+import subprocess
 import sys
 import tempfile
 import time
@@ -33,23 +33,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import ab_in_process as ab  # noqa: E402  (the baseline export and the rate comparison)
+from divider_floor import cpu_model  # noqa: E402
 
 REPO = ab.REPO
-
-
-def cpu_name() -> str:
-    """The CPU model, family and model numbers from /proc/cpuinfo (what ``lscpu`` prints)."""
-    fields = {}
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            key, _, value = line.partition(":")
-            fields.setdefault(key.strip(), value.strip())
-    except OSError:
-        return platform.processor() or "unknown CPU"
-    flags = fields.get("flags", "").split()
-    vector = "AVX-512" if "avx512f" in flags else ("AVX2" if "avx2" in flags else "no AVX2")
-    return (f"{fields.get('model name', '?')}, family {fields.get('cpu family', '?')} model "
-            f"{fields.get('model', '?')}, {os.cpu_count()} CPUs, {vector}")
 
 
 def fifths(slices: list, t_end: float) -> list:
@@ -113,12 +99,13 @@ def main(argv=None):
         case = REPO / "cases" / a.case
         sims = {side: mods["assemble"].build(mods["io.casefile"].load_case(case, a.set)).simulation
                 for side, mods in (("baseline", base), ("tree", tree))}
-        head = ab.subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+        head = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
                                  capture_output=True, text=True).stdout.strip()
         print(f"{a.case} {' '.join(a.set)} to t = {a.t_end:g} s, {a.threads} thread(s), "
               f"slices of {a.slice:g} s; baseline {a.baseline} ({commit}) against the tree "
               f"(HEAD {head} and its working changes)")
-        print(f"CPU: {cpu_name()}; load average before {load_before[0]:.2f}")
+        print(f"CPU: {cpu_model()}, {os.cpu_count()} CPUs; load average before "
+              f"{load_before[0]:.2f}")
         print(f"particles {sims['tree'].particles.n} ({sims['tree'].particles.n_fluid} fluid); "
               f"the rates of the first state: {ab.same_rates(sims['baseline'], sims['tree'])}",
               flush=True)

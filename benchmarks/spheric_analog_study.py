@@ -17,9 +17,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from impact_study import run_case  # noqa: E402  (run a variant unless it has finished)
 
 REPO = Path(__file__).resolve().parents[1]
 CASE = REPO / "cases" / "spheric_test2_2d.toml"
@@ -45,19 +47,9 @@ VARIANTS = {
 
 def run_variant(name: str, sets: list[str], depth_particles: int, out: Path,
                 threads: int) -> Path:
-    run_dir = out / f"{name}_{depth_particles}"
-    summary = run_dir / "summary.json"
-    if summary.exists() and json.loads(summary.read_text()).get("outcome") == "done":
-        return run_dir
-    cmd = [sys.executable, "-m", "pysphysics.cli", "run", str(CASE), "--out", str(run_dir),
-           "--overwrite", "--threads", str(threads), "--set",
-           f"resolution.dx={DEPTH / depth_particles:.7g}"]
-    for s in sets:
-        cmd += ["--set", s]
-    print(f"running {name} at {depth_particles} per depth: {' '.join(sets) or '(the case)'}",
-          file=sys.stderr, flush=True)
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
-    return run_dir
+    return run_case(CASE, out / f"{name}_{depth_particles}",
+                    [f"resolution.dx={DEPTH / depth_particles:.7g}", *sets], threads,
+                    f"{name} at {depth_particles} per depth")
 
 
 def row(name: str, depth_particles: int, r: dict, summary: dict) -> str:
