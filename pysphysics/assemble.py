@@ -36,6 +36,7 @@ from .io.casefile import case_error, value_origin
 from .io.keys import format_value
 from .kernels import support_radius
 from .memory import run_bytes
+from .neighbour_lists import NEIGHBOUR_SEARCHES, VerletCells
 from .neighbours import CellList
 from .particles import MOTION_REF, ParticleSet
 from .scheme import Scheme
@@ -244,7 +245,11 @@ def build(case, offset=None, end_time: float | None = None) -> Setup:
         swept_lo, swept_hi = moving_tank.swept_box(scene.boundary.T, support)
         lower = np.minimum(lower, swept_lo)
         upper = np.maximum(upper, swept_hi + (upper - scene.tank_upper - wall - support))
-    cells = CellList(lower, upper, support)
+    if case.run.neighbour_search == "verlet_list":
+        skin = NEIGHBOUR_SEARCHES.parameters_of(case, "verlet_list")["skin"] * h
+        cells = VerletCells(lower, upper, support, skin)
+    else:
+        cells = CellList(lower, upper, support)
     gravity = np.zeros(dim)
     gravity[-1] = -fl.gravity
     control = TimeStepControl(cfl=case.time.cfl, h=h, dt_min=case.time.dt_min)

@@ -236,6 +236,19 @@ class CellList:
         so take this after :meth:`sort`)."""
         return CellGrid(self.cell, self.ncell, self.reach, self.fluid_start, self.boundary_start)
 
+    #: how far the step to come may move particles before its last rate evaluation (m), set by
+    #: the simulation before each sort: the rows, sorted every step, do not read it
+    lookahead = 0.0
+
+    def invalidate(self):
+        """The state was replaced (restore, dropped particles): nothing to forget, the rows are
+        sorted every step (:class:`pysphysics.neighbour_lists.VerletCells` rebuilds)."""
+
+    def lists(self):
+        """The fluid particles' neighbour lists: None, the pair loop searches the rows of cells
+        (:class:`pysphysics.neighbour_lists.VerletCells` keeps lists)."""
+        return None
+
     def sort(self, particles, fluid=True, boundary=False):
         """Sort the fluid and/or boundary block of ``particles`` by cell, permuting every array."""
         n, nf = particles.n, particles.n_fluid

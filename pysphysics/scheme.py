@@ -204,6 +204,11 @@ class Scheme:
                            self.dim)
 
     @cached_property
+    def _listed_loop(self):
+        return Specialised(pair_rates_listed, self.kernel_id, self.viscosity_id,
+                           self.diffusion_id, self.dim)
+
+    @cached_property
     def _filter(self):
         fn = DENSITY_FILTERS[self.density_filter].data["pass"]
         return Specialised(fn, self.kernel_id, self.dim)
@@ -307,12 +312,18 @@ class Scheme:
             grad_rho = self.density_gradients(
                 particles, cells, volume if volume.dtype == np.float64 else None)
         passive = _NO_PASSIVE if passive is None else passive
+        lists = cells.lists()  # None: the rows of cells
+
+        def loop(state, consts, rates):
+            if lists is None:
+                self._loop(state, grid, consts, rates, nthreads)
+            else:
+                self._listed_loop(state, grid, lists, consts, rates, nthreads)
+
         if self.precision == "float64":
-            self._loop(PairState(particles.pos, particles.vel, particles.rho, particles.mass,
-                                 volume, p_over_rho2, sound, sps, grad_rho, particles.n_fluid,
-                                 passive),
-                       grid, PairConstants(*fixed, gravity), PairRates(drho, acc, visc_max),
-                       nthreads)
+            loop(PairState(particles.pos, particles.vel, particles.rho, particles.mass, volume,
+                           p_over_rho2, sound, sps, grad_rho, particles.n_fluid, passive),
+                 PairConstants(*fixed, gravity), PairRates(drho, acc, visc_max))
             return
         # float32 pair loop: float32 copies in, float64 rates out. Positions are rounded to
         # float32 relative to the cell grid's centre, so that the loop is float32 throughout:
@@ -336,7 +347,7 @@ class Scheme:
             grad_rho = grad32
         state = PairState(pos32, vel, rho, mass, volume, pr2, c, sps, grad_rho,
                           particles.n_fluid, passive)
-        self._loop(state, grid, PairConstants(*fixed, g32), PairRates(*outs), nthreads)
+        loop(state, PairConstants(*fixed, g32), PairRates(*outs))
         for dst, src in zip((drho, acc, visc_max), outs):
             np.copyto(dst, src)
 
@@ -623,6 +634,94 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, state, grid, consts, 
                     acc[1, i] = ay + gravity[1]
                 acc[dim - 1, i] = az + gravity[dim - 1]
 
+
+
+@njit(**PARALLEL)
+def pair_rates_listed(kernel_id, viscosity_id, diffusion_id, dim, state, grid, lists, consts, out,
+                      nthreads):
+    """:func:`pair_rates` with the fluid particles' gathers over neighbour lists
+    (:class:`pysphysics.neighbour_lists.VerletCells`): ``lists = (first, split, last, index)``,
+    fluid particle i's fluid neighbours ``index[first[i]:split[i]]``, its wall neighbours
+    ``index[split[i]:last[i]]``, each in the rows' order. The same :func:`fluid_pair` per pair
+    and the same block constants; the listed pairs outside the support add exact zeros (the
+    clamped kernel gradient), so the rates are those of the rows over the same sort, to
+    round-off. The walls' continuity equation still gathers over the (conservative) rows of
+    cells: :func:`wall_continuity_rates`, once per chunk."""
+    kernel_id = literally(kernel_id)
+    viscosity_id = literally(viscosity_id)
+    diffusion_id = literally(diffusion_id)
+    dim = literally(dim)
+    pos, vel, rho, mass = state.pos, state.vel, state.rho, state.mass
+    volume, p_over_rho2, sound, sps = state.volume, state.p_over_rho2, state.sound, state.sps
+    n_fluid = state.n_fluid
+    passive = state.passive
+    masked = passive.size > 0
+    first, split, last, index = lists
+    h, support, kernel_alpha, eta2 = consts.h, consts.support, consts.kernel_alpha, consts.eta2
+    wall_factor, gravity = consts.visc_wall_factor, consts.gravity
+    wall_blocks = consts.wall_blocks
+    # the groups unpacked here: numba passes no tuple of tuples into the parallel body
+    cell, ncell, reach, fluid_start = grid.cell, grid.ncell, grid.reach, grid.fluid_start
+    drho, acc, visc_max = out.drho, out.acc, out.visc_max
+    n = rho.size
+    support2 = support * support
+    inv_h = real(h, 1.0) / h
+    two_h = real(h, 2.0) * h
+    nrows = (2 * reach + 1) ** (dim - 1)
+    x = pos[0]
+    y = pos[1]
+    z = pos[dim - 1]
+    vx = vel[0]
+    vy = vel[1]
+    vz = vel[dim - 1]
+    fields = (x, y, z, vx, vy, vz, rho, mass, volume, p_over_rho2, sound, sps, state.grad_rho)
+    half_alpha = real(h, 0.5) * consts.visc_alpha
+    half_beta = real(h, 0.5) * consts.visc_beta
+    minus_two_dhc0 = real(h, -2.0) * consts.delta_h_c0
+    hydrostatic_a, hydrostatic_b = consts.hydrostatic_coef  # as scalars into the parfor
+    nu0 = consts.nu0
+    nchunks = (n + CHUNK - 1) // CHUNK
+    for t in prange(nthreads):  # chunks dealt round-robin, as in pair_rates
+        ranges = np.empty((nrows, 2), dtype=np.int64)
+        for chunk in range(t, nchunks, nthreads):
+            lo = chunk * CHUNK
+            hi = min(lo + CHUNK, n)
+            if hi > n_fluid:
+                wall_continuity_rates(kernel_id, dim, max(lo, n_fluid), hi, wall_blocks, x, y, z,
+                                      vx, vy, vz, mass, cell, ncell, reach, fluid_start, h,
+                                      kernel_alpha, drho, visc_max, passive, masked, ranges)
+            for i in range(lo, min(hi, n_fluid)):
+                if masked and passive[i]:
+                    drho[i] = 0.0
+                    visc_max[i] = 0.0
+                    for d in range(dim):
+                        acc[d, i] = 0.0
+                    continue
+                own = (x[i], y[i], z[i], vx[i], vy[i], vz[i], rho[i], p_over_rho2[i], sound[i])
+                zero = real(h, 0.0)
+                ar = zero
+                ax = zero
+                ay = zero
+                az = zero
+                vmax = zero
+                # One call site of the inlined pair body (two made numba's array analysis fail).
+                for blk in range(2):
+                    pair_consts = block_constants(blk, h, inv_h, kernel_alpha, eta2, support2,
+                                                  two_h, half_alpha, half_beta, wall_factor,
+                                                  minus_two_dhc0, (hydrostatic_a, hydrostatic_b),
+                                                  nu0)
+                    k0 = first[i] if blk == 0 else split[i]
+                    k1 = split[i] if blk == 0 else last[i]
+                    for k in range(np.uint64(k0), np.uint64(k1)):
+                        ar, ax, ay, az, vmax = fluid_pair(
+                            kernel_id, viscosity_id, diffusion_id, dim, i, index[k], own,
+                            fields, pair_consts, (ar, ax, ay, az, vmax))
+                drho[i] = ar
+                visc_max[i] = vmax
+                acc[0, i] = ax + gravity[0]
+                if dim == 3:
+                    acc[1, i] = ay + gravity[1]
+                acc[dim - 1, i] = az + gravity[dim - 1]
 
 #: The pair loop's precision (``physics.precision``); the state and the integration stay float64.
 PRECISIONS = Registry(

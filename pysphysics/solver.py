@@ -94,6 +94,7 @@ class Simulation:
         self.max_speed = 0.0
         self.integrator.setup(self.particles)
         self.backend.to_device(self)
+        self.cells.invalidate()
         self.backend.sort(self, boundary=True)
         self.update_pressure()
         self._last_dt = math.inf
@@ -120,6 +121,7 @@ class Simulation:
         self.particles.drop_fluid(indices)
         self.resized()
         self.backend.to_device(self)
+        self.cells.invalidate()
         self.backend.sort(self, boundary=True)
         self.update_pressure()
 
@@ -132,6 +134,12 @@ class Simulation:
     # --- pieces the integrators call -------------------------------------------------------------
     def sort(self):
         t0 = _time.perf_counter()
+        # Neighbour lists kept between sorts must hold the pairs of the rates at n+1/2 too,
+        # evaluated after the predictor's move: twice the fastest particle's last step ahead.
+        ahead = 0.0
+        if self.integrator.evaluations_per_step > 1 and math.isfinite(self._last_dt):
+            ahead = 2.0 * self.max_speed * self._last_dt
+        self.cells.lookahead = ahead
         # Moving boundary particles change cells: their block is re-sorted too.
         self.backend.sort(self, boundary=self.motions is not None)
         self.timings["sort"] += _time.perf_counter() - t0
@@ -200,9 +208,15 @@ class Simulation:
     def checkpoint_state(self) -> tuple[dict, dict]:
         """``(arrays, meta)``: everything a restart needs to continue this run bit for bit (the
         particle arrays; time, step, last dt, the integrator's own state, dropped particles)."""
+        if self.cells.lists() is not None:
+            # A restart rebuilds the neighbour lists from the state it reads: rebuild them here
+            # too (the saved order is then the rebuilt one), so both runs go on alike.
+            self.cells.invalidate()
+            self.sort()
         self.backend.to_host(self)
         p = self.particles
         meta = {"time": self.time, "step": self.step_count, "last_dt": self._last_dt,
+                "max_speed": self.max_speed,
                 "n_fluid": p.n_fluid, "integrator": self.integrator.name,
                 "integrator_state": self.integrator.state(),
                 "dropped": self.guards.dropped if self.guards else 0}
@@ -225,6 +239,8 @@ class Simulation:
         self.resized()
         self.integrator.restore(meta["integrator_state"])
         self.backend.to_device(self)
+        self.max_speed = float(meta.get("max_speed", 0.0))  # the lists' lookahead reads it
+        self.cells.invalidate()
         self.backend.sort(self, boundary=True)
         self.update_pressure()
         self.time, self.step_count = float(meta["time"]), int(meta["step"])

@@ -26,15 +26,21 @@ def final_state(run_dir):
 _REFERENCE = {}
 
 
-def reference_run(repo, tmp_path_factory, integrator="symplectic", walls="dynamic"):
-    """The uninterrupted run to t = 0.1 s (computed once per integrator and wall model)."""
-    if (integrator, walls) not in _REFERENCE:
-        out = tmp_path_factory.mktemp(f"full_{integrator}_{walls}")
-        case = load_case(repo / "cases" / "dambreak_2d.toml",
-                         COARSE + [f"time.integrator={integrator}", f"boundaries.model={walls}"])
+def settings(integrator, walls, search):
+    return COARSE + [f"time.integrator={integrator}", f"boundaries.model={walls}",
+                     f"run.neighbour_search={search}"]
+
+
+def reference_run(repo, tmp_path_factory, integrator="symplectic", walls="dynamic",
+                  search="cell_rows"):
+    """The uninterrupted run to t = 0.1 s (computed once per integrator, wall model and
+    neighbour search)."""
+    if (integrator, walls, search) not in _REFERENCE:
+        out = tmp_path_factory.mktemp(f"full_{integrator}_{walls}_{search}")
+        case = load_case(repo / "cases" / "dambreak_2d.toml", settings(integrator, walls, search))
         run_case(case, out=out, end_time=0.1)
-        _REFERENCE[integrator, walls] = final_state(out)
-    return _REFERENCE[integrator, walls]
+        _REFERENCE[integrator, walls, search] = final_state(out)
+    return _REFERENCE[integrator, walls, search]
 
 
 @pytest.fixture(scope="module")
@@ -42,13 +48,16 @@ def uninterrupted(repo, tmp_path_factory):
     return reference_run(repo, tmp_path_factory)
 
 
-@pytest.mark.parametrize("integrator, walls", [("symplectic", "dynamic"), ("leapfrog", "dynamic"),
-                                               ("verlet", "dynamic"), ("leapfrog", "mdbc")])
+# With neighbour lists, both runs rebuild them at each checkpoint: the restarted run from the
+# state it reads, the uninterrupted one before it writes it.
+@pytest.mark.parametrize("integrator, walls, search", [
+    ("symplectic", "dynamic", "cell_rows"), ("leapfrog", "dynamic", "cell_rows"),
+    ("verlet", "dynamic", "cell_rows"), ("leapfrog", "mdbc", "cell_rows"),
+    ("symplectic", "dynamic", "verlet_list"), ("leapfrog", "mdbc", "verlet_list")])
 def test_stop_and_restart_gives_identical_arrays(repo, tmp_path, tmp_path_factory, integrator,
-                                                 walls):
-    uninterrupted = reference_run(repo, tmp_path_factory, integrator, walls)
-    case = load_case(repo / "cases" / "dambreak_2d.toml",
-                     COARSE + [f"time.integrator={integrator}", f"boundaries.model={walls}"])
+                                                 walls, search):
+    uninterrupted = reference_run(repo, tmp_path_factory, integrator, walls, search)
+    case = load_case(repo / "cases" / "dambreak_2d.toml", settings(integrator, walls, search))
     run_case(case, out=tmp_path, end_time=0.06)
     mid, meta = final_state(tmp_path)
     assert meta["time"] == pytest.approx(0.06)

@@ -585,6 +585,14 @@ def rule_wavemaker(v) -> None:
                f"({format_number(0.5 * wavelength)} m): the zone will reflect a good part of the wave")
 
 
+def rule_neighbour_search(v) -> None:
+    """Neighbour lists are made and read by the cpu backend's pair loop only."""
+    if v["run.neighbour_search"] == "verlet_list" and v["run.backend"] != "cpu":
+        v.fail(f"{v.ref('run.neighbour_search')} runs on the cpu backend only, not with "
+               f"{v.ref('run.backend')}; use \"cell_rows\" there", "run.neighbour_search",
+               "run.backend")
+
+
 def rule_gauges(v) -> None:
     """Each probe and wall pressure sensor needs its x and z (and y in 3D), each sensor its face
     normal; in 3D each surface gauge its x and y."""

@@ -32,12 +32,14 @@ from ..boundaries.wavemakers import PADDLES
 from ..filters import DENSITY_FILTERS
 from ..integrators import INTEGRATORS
 from ..kernels import KERNELS
+from ..neighbour_lists import NEIGHBOUR_SEARCHES
 from ..scheme import PRECISIONS
 from ..terms import DENSITY_DIFFUSIONS, VISCOSITIES
 from .keys import FloatVector, Key, Section, assemble, key, method_key, method_tables, section
 from .rules import (EXTENT, GAMMA, GRAVITY, LENGTH, MAX_PARTICLE_STEPS, PERIOD, RHO0,
                     rule_dambreak_fits, rule_dambreak_obstacles, rule_floating,
                     rule_dambreak_resolution, rule_dambreak_size, rule_gauges,
+                    rule_neighbour_search,
                     rule_output_interval, rule_still_water_fits, rule_still_water_resolution,
                     rule_still_water_size, rule_tank_motion, rule_wall_layers, rule_wavemaker,
                     rule_wavetank_geometry, rule_wavetank_resolution, rule_wavetank_size)
@@ -343,6 +345,9 @@ SCHEMA = section(
         "run", "Where the run is computed (pysphysics run and check: --backend overrides "
         "run.backend). physics.precision, when the case does not set it, follows the backend.",
         method_key(BACKENDS),
+        method_key(NEIGHBOUR_SEARCHES),
+        *method_tables(NEIGHBOUR_SEARCHES),
+        rules=[rule_neighbour_search],
     ),
 )
 

@@ -37,10 +37,17 @@ def check_case(setup, world) -> None:
 
 def check_backend(case, world) -> None:
     """Refuse, naming the key, a backend other than the cpu's before anything is built: the
-    distributed backend (:mod:`.distributed`) wraps the cpu backend only so far."""
-    if case.run.backend != "cpu":
-        from ..io.casefile import value_ref
+    distributed backend (:mod:`.distributed`) wraps the cpu backend only so far, searching rows
+    of cells (its halos move every step, in their cells)."""
+    from ..io.casefile import value_ref
 
+    if case.run.neighbour_search != "cell_rows":
+        raise ParallelCaseError(f"{value_ref(case, 'run.neighbour_search')}: a run on several "
+                                f"MPI ranks searches rows of cells (this run has {world.size} MPI "
+                                "ranks, whose halos are refreshed every step); set "
+                                "run.neighbour_search = \"cell_rows\", or run the case without "
+                                "mpiexec")
+    if case.run.backend != "cpu":
         raise ParallelCaseError(f"{value_ref(case, 'run.backend')}: a run on several MPI ranks "
                                 f"runs on the cpu backend only so far (this run has {world.size} "
                                 "MPI ranks); run the case without mpiexec, or on the cpu with "
