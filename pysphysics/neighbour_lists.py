@@ -1,4 +1,4 @@
-"""Verlet neighbour lists with a skin, made from the cell-linked list (:mod:`pysphysics.neighbours`).
+"""Verlet neighbour lists with a skin, made from the cell list (:mod:`pysphysics.neighbours`).
 
 The pair loop over rows of cells visits every particle of the rows around a fluid particle; in 3D
 with cells of side h about 27 % of those candidates are inside the kernel support 2h (in 2D about
@@ -234,7 +234,8 @@ NEIGHBOUR_SEARCHES = Registry(
         Method("verlet_list", "a list of each fluid particle's neighbours within 2h + skin, "
                "made from the rows of cells and kept while no pair can have come within 2h "
                "unseen (the cells sized 2h + skin, the particles sorted only at the lists' "
-               "rebuilds); the cpu backend on one rank",
+               "rebuilds); the cpu backend on one rank. Whether it is faster depends on the "
+               "CPU: on AMD Zen 4 it ran as fast as the rows, x0.87-1.06 (docs/performance.md)",
                parameters=(Parameter("skin", float, 0.2, "-", "the skin s in units of h: the "
                                      "lists hold the neighbours within 2h + s h and are rebuilt "
                                      "when a particle has moved s h / 2",

@@ -527,6 +527,27 @@ def wall_continuity_rates(kernel_id, dim, lo, hi, wall_blocks, x, y, z, vx, vy, 
         drho[i] = ar
 
 
+@njit(**INLINE)
+def store_fluid_rates(i, dim, ar, ax, ay, az, vmax, gravity, drho, visc_max, acc):
+    """Fluid particle i's sums into :class:`PairRates`' arrays: d rho/dt, the viscous maximum
+    and the acceleration plus ``gravity``."""
+    drho[i] = ar
+    visc_max[i] = vmax
+    acc[0, i] = ax + gravity[0]
+    if dim == 3:
+        acc[1, i] = ay + gravity[1]
+    acc[dim - 1, i] = az + gravity[dim - 1]
+
+
+@njit(**INLINE)
+def store_passive_rates(i, dim, drho, visc_max, acc):
+    """Zero rates for fluid particle i (a passive particle's, :class:`PairState`)."""
+    drho[i] = 0.0
+    visc_max[i] = 0.0
+    for d in range(dim):
+        acc[d, i] = 0.0
+
+
 @njit(**PARALLEL)
 def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, state, grid, consts, out, nthreads):
     """Fused gather loop: one pass over the neighbours of every particle, no atomics.
@@ -627,6 +648,8 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, state, grid, consts, 
                             ar, ax, ay, az, vmax = fluid_pair(
                                 kernel_id, viscosity_id, diffusion_id, dim, i, j, own, fields,
                                 pair_consts, (ar, ax, ay, az, vmax))
+                # Written out, not store_fluid_rates: with the helpers the 2D float64 loop
+                # compiled 3.5 % slower and its sums rounded otherwise (benchmarks/NOTES.md).
                 drho[i] = ar
                 visc_max[i] = vmax
                 acc[0, i] = ax + gravity[0]
@@ -692,10 +715,7 @@ def pair_rates_listed(kernel_id, viscosity_id, diffusion_id, dim, state, grid, l
                                       kernel_alpha, drho, visc_max, passive, masked, ranges)
             for i in range(lo, min(hi, n_fluid)):
                 if masked and passive[i]:
-                    drho[i] = 0.0
-                    visc_max[i] = 0.0
-                    for d in range(dim):
-                        acc[d, i] = 0.0
+                    store_passive_rates(i, dim, drho, visc_max, acc)
                     continue
                 own = (x[i], y[i], z[i], vx[i], vy[i], vz[i], rho[i], p_over_rho2[i], sound[i])
                 zero = real(h, 0.0)
@@ -716,12 +736,7 @@ def pair_rates_listed(kernel_id, viscosity_id, diffusion_id, dim, state, grid, l
                         ar, ax, ay, az, vmax = fluid_pair(
                             kernel_id, viscosity_id, diffusion_id, dim, i, index[k], own,
                             fields, pair_consts, (ar, ax, ay, az, vmax))
-                drho[i] = ar
-                visc_max[i] = vmax
-                acc[0, i] = ax + gravity[0]
-                if dim == 3:
-                    acc[1, i] = ay + gravity[1]
-                acc[dim - 1, i] = az + gravity[dim - 1]
+                store_fluid_rates(i, dim, ar, ax, ay, az, vmax, gravity, drho, visc_max, acc)
 
 #: The pair loop's precision (``physics.precision``); the state and the integration stay float64.
 PRECISIONS = Registry(

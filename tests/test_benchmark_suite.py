@@ -257,3 +257,31 @@ def test_the_neighbour_list_prototype_lists_every_pair_within_its_radius_in_row_
             assert listed == set((lo + np.flatnonzero(d2 < radius**2)).tolist())
         assert proto.build_list(ps.pos, nf, cells.cell, cells.ncell, cells.reach, start,
                                 radius**2, offsets, neighbours[:count - 1]) == -1
+
+
+def test_vector_width_ab_asks_for_256_bits_on_top_of_the_hosts_features_and_divides_per_round():
+    import vector_width_ab
+
+    features = vector_width_ab.features_256()
+    assert features.endswith(",+prefer-256-bit") and "+sse2" in features
+    rounds = [{"native": {"1": 0.3, "2": 0.2}, "256": {"1": 0.2, "2": 0.25}},
+              {"native": {"1": 0.1, "2": 0.1}, "256": {"1": 0.1, "2": 0.2}}]
+    got = vector_width_ab.ratios(rounds, [1, 2])
+    assert list(got) == [1, 2]
+    assert got[1] == pytest.approx([1.5, 1.0]) and got[2] == pytest.approx([0.8, 0.5])
+
+
+def test_neighbour_search_ab_times_each_side_per_step_and_races_every_search():
+    import neighbour_search_ab
+
+    from pysphysics.neighbour_lists import NEIGHBOUR_SEARCHES
+
+    class Sim:
+        steps = 0
+
+        def advance(self, until):
+            self.steps += 1
+
+    sim = Sim()
+    assert neighbour_search_ab.timed_steps(sim, 7) >= 0.0 and sim.steps == 7
+    assert set(neighbour_search_ab.SIDES) == set(NEIGHBOUR_SEARCHES.names)

@@ -29,7 +29,7 @@ LEVELS = {
         "bodies",
         # the backend over one slab: wraps a backend from outside
         "parallel.distributed"],
-    0: ["kernels", "terms", "eos", "neighbours", "reductions", "linalg",
+    0: ["kernels", "terms", "eos", "neighbours", "neighbour_lists", "reductions", "linalg",
         "interpolation", "waves", "particles", "derived", "memory", "registry", "jit",
         "__init__",
         # the MPI world (mpi4py imported only under a launcher) and the slabs (numpy only)

@@ -177,3 +177,14 @@ def test_the_lists_memory_is_in_what_a_run_reports(repo):
     grid = rows.simulation.cells  # of side h, more cells than the lists' grid
     grid_bytes = sum(a.nbytes for a in (grid.fluid_start, grid.boundary_start, grid._count))
     assert run_bytes(sim) - run_bytes(rows.simulation) >= lists - grid_bytes
+
+
+def test_a_restart_may_change_the_neighbour_search(repo, tmp_path):
+    """How the neighbours are found is free on a restart, as the backend is: the same physics."""
+    from pysphysics.io.checkpoint import check_same_case
+
+    rows = load_case(repo / "cases" / "dambreak_2d.toml", ["resolution.dx=0.05"]).to_dict()
+    lists = load_case(repo / "cases" / "dambreak_2d.toml",
+                      ["resolution.dx=0.05", LISTS, "run.verlet_list.skin=0.3"]).to_dict()
+    check_same_case(lists, rows, tmp_path)
+    check_same_case(rows, lists, tmp_path)

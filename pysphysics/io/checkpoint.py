@@ -133,7 +133,9 @@ def read_checkpoint(run_dir):
 # a backend whose default precision differs needs it given as the checkpoint's.
 RESTART_FREE_KEYS = {("case", "end_time"), ("output", "interval"), ("output", "directory"),
                      ("output", "checkpoint_every"), ("case", "name"),
-                     ("guards", "max_particle_steps"), ("run", "backend")}
+                     ("guards", "max_particle_steps"), ("run", "backend"),
+                     # how the neighbours are found: the same physics, sums in another order
+                     ("run", "neighbour_search"), ("run", "verlet_list")}
 
 
 def _physics_of(case_dict):
@@ -157,5 +159,5 @@ def check_same_case(case_dict: dict, saved_case: dict, run_dir) -> None:
     if changed:
         raise CheckpointError(
             f"the case differs from the one that wrote the checkpoint in {run_dir} in "
-            f"{', '.join(changed)}: only case.end_time, the output keys and run.backend may "
-            "change on a restart")
+            f"{', '.join(changed)}: only case.end_time, the output keys, run.backend and "
+            "run.neighbour_search may change on a restart")
