@@ -235,7 +235,7 @@ NEIGHBOUR_SEARCHES = Registry(
                "made from the rows of cells and kept while no pair can have come within 2h "
                "unseen (the cells sized 2h + skin, the particles sorted only at the lists' "
                "rebuilds); the cpu backend on one rank. Whether it is faster depends on the "
-               "CPU: on AMD Zen 4 it ran as fast as the rows, x0.87-1.06 (docs/performance.md)",
+               "CPU: on AMD Zen 4 whole steps were x1.04-1.10 (docs/performance.md)",
                parameters=(Parameter("skin", float, 0.2, "-", "the skin s in units of h: the "
                                      "lists hold the neighbours within 2h + s h and are rebuilt "
                                      "when a particle has moved s h / 2",

@@ -659,6 +659,44 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, state, grid, consts, 
 
 
 
+@njit(**SERIAL)
+def listed_fluid_rates(kernel_id, viscosity_id, diffusion_id, dim, lo, hi, fields, fluid_consts,
+                       wall_consts, lists, gravity, drho, visc_max, acc, passive, masked):
+    """The rates of fluid particles lo..hi-1 over their neighbour lists (``lists``, see
+    :func:`pair_rates_listed`): the fluid neighbours with ``fluid_consts``, then the walls with
+    ``wall_consts`` (:func:`block_constants`). A function of its own, called once per chunk:
+    compiled inside the parallel loop the same gathers ran 1.6 times slower than as a serial
+    function (benchmarks/NOTES.md)."""
+    kernel_id = literally(kernel_id)
+    viscosity_id = literally(viscosity_id)
+    diffusion_id = literally(diffusion_id)
+    dim = literally(dim)
+    first, split, last, index = lists
+    x, y, z, vx, vy, vz, rho = fields[0], fields[1], fields[2], fields[3], fields[4], fields[5], \
+        fields[6]
+    p_over_rho2, sound = fields[9], fields[10]
+    for i in range(lo, hi):
+        if masked and passive[i]:
+            store_passive_rates(i, dim, drho, visc_max, acc)
+            continue
+        own = (x[i], y[i], z[i], vx[i], vy[i], vz[i], rho[i], p_over_rho2[i], sound[i])
+        zero = real(fluid_consts[0], 0.0)
+        ar = zero
+        ax = zero
+        ay = zero
+        az = zero
+        vmax = zero
+        for k in range(np.uint64(first[i]), np.uint64(split[i])):
+            ar, ax, ay, az, vmax = fluid_pair(kernel_id, viscosity_id, diffusion_id, dim, i,
+                                              index[k], own, fields, fluid_consts,
+                                              (ar, ax, ay, az, vmax))
+        for k in range(np.uint64(split[i]), np.uint64(last[i])):
+            ar, ax, ay, az, vmax = fluid_pair(kernel_id, viscosity_id, diffusion_id, dim, i,
+                                              index[k], own, fields, wall_consts,
+                                              (ar, ax, ay, az, vmax))
+        store_fluid_rates(i, dim, ar, ax, ay, az, vmax, gravity, drho, visc_max, acc)
+
+
 @njit(**PARALLEL)
 def pair_rates_listed(kernel_id, viscosity_id, diffusion_id, dim, state, grid, lists, consts, out,
                       nthreads):
@@ -713,30 +751,18 @@ def pair_rates_listed(kernel_id, viscosity_id, diffusion_id, dim, state, grid, l
                 wall_continuity_rates(kernel_id, dim, max(lo, n_fluid), hi, wall_blocks, x, y, z,
                                       vx, vy, vz, mass, cell, ncell, reach, fluid_start, h,
                                       kernel_alpha, drho, visc_max, passive, masked, ranges)
-            for i in range(lo, min(hi, n_fluid)):
-                if masked and passive[i]:
-                    store_passive_rates(i, dim, drho, visc_max, acc)
-                    continue
-                own = (x[i], y[i], z[i], vx[i], vy[i], vz[i], rho[i], p_over_rho2[i], sound[i])
-                zero = real(h, 0.0)
-                ar = zero
-                ax = zero
-                ay = zero
-                az = zero
-                vmax = zero
-                # One call site of the inlined pair body (two made numba's array analysis fail).
-                for blk in range(2):
-                    pair_consts = block_constants(blk, h, inv_h, kernel_alpha, eta2, support2,
-                                                  two_h, half_alpha, half_beta, wall_factor,
-                                                  minus_two_dhc0, (hydrostatic_a, hydrostatic_b),
-                                                  nu0)
-                    k0 = first[i] if blk == 0 else split[i]
-                    k1 = split[i] if blk == 0 else last[i]
-                    for k in range(np.uint64(k0), np.uint64(k1)):
-                        ar, ax, ay, az, vmax = fluid_pair(
-                            kernel_id, viscosity_id, diffusion_id, dim, i, index[k], own,
-                            fields, pair_consts, (ar, ax, ay, az, vmax))
-                store_fluid_rates(i, dim, ar, ax, ay, az, vmax, gravity, drho, visc_max, acc)
+            if lo < n_fluid:
+                fluid_consts = block_constants(0, h, inv_h, kernel_alpha, eta2, support2, two_h,
+                                               half_alpha, half_beta, wall_factor,
+                                               minus_two_dhc0, (hydrostatic_a, hydrostatic_b),
+                                               nu0)
+                wall_consts = block_constants(1, h, inv_h, kernel_alpha, eta2, support2, two_h,
+                                              half_alpha, half_beta, wall_factor,
+                                              minus_two_dhc0, (hydrostatic_a, hydrostatic_b),
+                                              nu0)
+                listed_fluid_rates(kernel_id, viscosity_id, diffusion_id, dim, lo,
+                                   min(hi, n_fluid), fields, fluid_consts, wall_consts, lists,
+                                   gravity, drho, visc_max, acc, passive, masked)
 
 #: The pair loop's precision (``physics.precision``); the state and the integration stay float64.
 PRECISIONS = Registry(
