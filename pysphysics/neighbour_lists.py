@@ -101,11 +101,11 @@ def _fill_lists(dim, pos, n_fluid, cell, ncell, reach, fluid_start, boundary_sta
 
 
 @njit(**PARALLEL)
-def largest_displacement(pos, ref, lo, hi):
-    """max |r_i - ref_i| over particles ``lo..hi-1`` (m); 0 for an empty range."""
+def largest_displacement(pos, ref):
+    """max_i |r_i - ref_i| (m); 0 for no particles."""
     dim = pos.shape[0]
     largest = 0.0
-    for i in prange(lo, hi):
+    for i in prange(pos.shape[1]):
         d2 = 0.0
         for d in range(dim):
             e = pos[d, i] - ref[d, i]
@@ -167,7 +167,7 @@ class VerletCells(CellList):
         plus ``lookahead`` reaches half the skin (module docstring)."""
         if self._stale or self.reference.shape != particles.pos.shape:
             return True
-        moved = largest_displacement(particles.pos, self.reference, 0, particles.n)
+        moved = largest_displacement(particles.pos, self.reference)
         return moved + self.lookahead >= 0.5 * self.skin
 
     def sort(self, particles, fluid=True, boundary=False):
@@ -176,9 +176,7 @@ class VerletCells(CellList):
         self.checks += 1
         if not self.rebuild_due(particles):
             return
-        if self.reference.shape != particles.pos.shape:
-            boundary = True
-        super().sort(particles, fluid=fluid, boundary=boundary)
+        super().sort(particles, fluid=fluid, boundary=boundary)  # both blocks on a new count
         if self.reference.shape != particles.pos.shape:
             self.reference = np.empty_like(particles.pos)
         np.copyto(self.reference, particles.pos)
@@ -193,28 +191,21 @@ class VerletCells(CellList):
             self.first = np.zeros(nf, dtype=np.int64)
             self.split = np.zeros(nf, dtype=np.int64)
             self.last = np.zeros(nf, dtype=np.int64)
-        if self._needed.size != nchunks:  # no counts yet: size the regions from a count
+        if self._needed.size != nchunks:  # no counts yet: the first fill overflows and counts
             self._needed = np.zeros(nchunks, dtype=np.int64)
             self._region_start = np.zeros(nchunks + 1, dtype=np.int64)
-            self._fill(particles, np.zeros(1, dtype=np.int32))
         for _ in range(2):
             total = _region_starts(self._needed, REGION_SLACK,
                                    REGION_SPARE_PER_PARTICLE * CHUNK, self._region_start)
             if self.index.size < total:
                 self.index = np.zeros(total, dtype=np.int32)
-            self._fill(particles, self.index)
+            self._fill_pass(particles.pos, nf, self.cell, self.ncell, self.reach,
+                            self.fluid_start, self.boundary_start, self.radius ** 2,
+                            self._region_start, self.first, self.split, self.last, self.index,
+                            self._needed, get_num_threads())
             if np.all(self._needed <= np.diff(self._region_start)):
                 return
         raise RuntimeError("neighbour lists: a region overflowed twice")  # counts just made
-
-    def _fill(self, particles, index):
-        # An index array of size 1 (or 0) sizes no region: only the counts are kept.
-        starts = self._region_start
-        if index.size <= 1:
-            starts = np.zeros(self._needed.size + 1, dtype=np.int64)
-        self._fill_pass(particles.pos, particles.n_fluid, self.cell, self.ncell,
-                    self.reach, self.fluid_start, self.boundary_start, self.radius ** 2, starts,
-                    self.first, self.split, self.last, index, self._needed, get_num_threads())
 
     def lists(self) -> tuple:
         """``(first, split, last, index)`` of the present build (module docstring)."""

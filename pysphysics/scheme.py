@@ -658,7 +658,6 @@ def pair_rates(kernel_id, viscosity_id, diffusion_id, dim, state, grid, consts, 
                 acc[dim - 1, i] = az + gravity[dim - 1]
 
 
-
 @njit(**SERIAL)
 def listed_fluid_rates(kernel_id, viscosity_id, diffusion_id, dim, lo, hi, fields, fluid_consts,
                        wall_consts, lists, gravity, drho, visc_max, acc, passive, masked):
@@ -763,6 +762,7 @@ def pair_rates_listed(kernel_id, viscosity_id, diffusion_id, dim, state, grid, l
                 listed_fluid_rates(kernel_id, viscosity_id, diffusion_id, dim, lo,
                                    min(hi, n_fluid), fields, fluid_consts, wall_consts, lists,
                                    gravity, drho, visc_max, acc, passive, masked)
+
 
 #: The pair loop's precision (``physics.precision``); the state and the integration stay float64.
 PRECISIONS = Registry(

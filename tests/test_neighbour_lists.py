@@ -122,7 +122,7 @@ def test_rates_over_the_lists_are_the_rows_rates_before_and_after_moving(repo, w
     for _ in range(50):  # until the lists are well into their life: a quarter skin moved
         sim.advance(1.0)
         sim.sort()
-        moved = largest_displacement(sim.particles.pos, cells.reference, 0, sim.particles.n)
+        moved = largest_displacement(sim.particles.pos, cells.reference)
         if moved > 0.25 * cells.skin:
             break
     assert 0.25 * cells.skin < moved < 0.5 * cells.skin and cells.rebuilds > 3
