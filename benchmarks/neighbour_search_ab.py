@@ -3,9 +3,11 @@ the two simulations side by side in one process.
 
     python benchmarks/neighbour_search_ab.py [--case spheric_test2.toml] [--rounds 5]
                                              [--steps 20] [--threads 1 2] [--set K=V ...]
+                                             [--start T] [--skin S]
 
 Both are built from the same case (the lists' side with ``run.neighbour_search=verlet_list``),
-take 3 steps (compile), then alternate slices of ``--steps`` steps, ``--rounds`` times per thread
+take 3 steps (compile), run on to the simulated time ``--start`` (s; the flow, and so the
+lists' rebuild rate, changes as the dam breaks), then alternate slices of ``--steps`` steps, ``--rounds`` times per thread
 count; each slice's ms per step, the ratio rows/lists per round and the median are printed with
 the CPU model, and the lists' rebuilds per step and listed pairs per fluid particle. The two runs
 advance the same simulated time per slice to within their own time steps (the rates differ only
@@ -48,12 +50,18 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=20)
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--set", action="append", default=[], metavar="K=V")
+    ap.add_argument("--start", type=float, default=0.0, help="simulated time to measure from (s)")
+    ap.add_argument("--skin", type=float, help="the lists' skin in units of h (the case's: 0.2)")
     args = ap.parse_args(argv)
-    sims = {s: build(load_case(args.case, overrides=[*args.set, f"run.neighbour_search={s}"]))
+    skin = [] if args.skin is None else [f"run.verlet_list.skin={args.skin}"]
+    sims = {s: build(load_case(args.case, overrides=[*args.set, f"run.neighbour_search={s}",
+                                                      *(skin if s == "verlet_list" else [])]))
             .simulation for s in SIDES}
     for sim in sims.values():
         for _ in range(3):
             sim.advance(1e9)
+        if args.start > sim.time:
+            sim.run(args.start)
     lists = sims["verlet_list"]
     print(f"CPU: {cpu_model()}; {args.case} {' '.join(args.set)}: {lists.particles.n} particles, "
           f"{lists.particles.n_fluid} fluid, {lists.integrator.name}; slices of {args.steps} steps")

@@ -34,7 +34,8 @@ def run_bytes(simulation) -> int:
     are not included."""
     sim, p = simulation, simulation.particles
     seen = {}
-    for part in (p.state_arrays(), sim, sim.cells, sim.integrator, sim.walls):
+    for part in (p.state_arrays(), sim, sim.cells, sim.integrator, sim.walls,
+                 getattr(sim.walls, "ghost_lists", None)):
         add_arrays(part, seen)
     total = sum(seen.values()) + sim.scheme.work_bytes(p.n, p.n_fluid, p.dim)
     if sim.last_good is None:

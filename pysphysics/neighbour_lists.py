@@ -15,8 +15,10 @@ at most the sum of their displacements, so while
     max_i |r_i - r_i^build| + lookahead < s / 2
 
 every pair within 2h is in the lists, and every other pass that searches the stale rows of cells
-(the mDBC ghosts, the walls' continuity equation, the density filters, the SPS and gradient
-passes, the bodies' loads) still finds all its neighbours within 2h. ``lookahead`` is the distance
+(the walls' continuity equation, the density filters, the SPS and gradient passes, the bodies'
+loads, moving walls' mDBC ghosts) still finds all its neighbours within 2h. The static walls'
+mDBC ghosts, which do not move, get lists of their own made from the same reference positions
+(:class:`pysphysics.boundaries.mdbc.GhostLists`). ``lookahead`` is the distance
 the step to come may add before its last rate evaluation (the simulation sets it: zero for the
 integrators that evaluate at the positions just checked, the fastest particle's move over a step,
 twice, for those that evaluate again after a half step). Walls count their displacement too
@@ -126,6 +128,23 @@ def _region_starts(needed, slack, spare, out):
     return acc
 
 
+def fill_regions(fill, needed, region_start, index):
+    """Fill lists kept in per-chunk regions of one index array: size the regions from
+    ``needed`` (each chunk's entries at the last fill, see :func:`_region_starts`) into
+    ``region_start``, grow ``index`` (int32) to hold them, call ``fill(index)`` (which writes
+    ``needed`` anew), and fill once more, with regions sized from the exact counts, if a chunk
+    overflowed. Returns the index array (the same one, or a larger one)."""
+    for _ in range(2):
+        total = _region_starts(needed, REGION_SLACK, REGION_SPARE_PER_PARTICLE * CHUNK,
+                               region_start)
+        if index.size < total:
+            index = np.zeros(total, dtype=np.int32)
+        fill(index)
+        if np.all(needed <= np.diff(region_start)):
+            return index
+    raise RuntimeError("neighbour lists: a region overflowed twice")  # counts just made
+
+
 class VerletCells(CellList):
     """A :class:`~pysphysics.neighbours.CellList` whose cells are sized to ``support + skin`` and
     sorted only when the fluid particles' neighbour lists are rebuilt (module docstring).
@@ -194,18 +213,12 @@ class VerletCells(CellList):
         if self._needed.size != nchunks:  # no counts yet: the first fill overflows and counts
             self._needed = np.zeros(nchunks, dtype=np.int64)
             self._region_start = np.zeros(nchunks + 1, dtype=np.int64)
-        for _ in range(2):
-            total = _region_starts(self._needed, REGION_SLACK,
-                                   REGION_SPARE_PER_PARTICLE * CHUNK, self._region_start)
-            if self.index.size < total:
-                self.index = np.zeros(total, dtype=np.int32)
-            self._fill_pass(particles.pos, nf, self.cell, self.ncell, self.reach,
-                            self.fluid_start, self.boundary_start, self.radius ** 2,
-                            self._region_start, self.first, self.split, self.last, self.index,
-                            self._needed, get_num_threads())
-            if np.all(self._needed <= np.diff(self._region_start)):
-                return
-        raise RuntimeError("neighbour lists: a region overflowed twice")  # counts just made
+        self.index = fill_regions(
+            lambda index: self._fill_pass(
+                particles.pos, nf, self.cell, self.ncell, self.reach, self.fluid_start,
+                self.boundary_start, self.radius ** 2, self._region_start, self.first, self.split,
+                self.last, index, self._needed, get_num_threads()),
+            self._needed, self._region_start, self.index)
 
     def lists(self) -> tuple:
         """``(first, split, last, index)`` of the present build (module docstring)."""
@@ -225,8 +238,11 @@ NEIGHBOUR_SEARCHES = Registry(
         Method("verlet_list", "a list of each fluid particle's neighbours within 2h + skin, "
                "made from the rows of cells and kept while no pair can have come within 2h "
                "unseen (the cells sized 2h + skin, the particles sorted only at the lists' "
-               "rebuilds); the cpu backend on one rank. Whether it is faster depends on the "
-               "CPU: on AMD Zen 4 whole steps were x1.04-1.10 (docs/performance.md)",
+               "rebuilds; the static walls' mDBC ghosts get lists too); the cpu backend on one "
+               "rank. It pays while the flow is slow and loses once it is fast: SPHERIC 2 on AMD "
+               "Zen 4, whole steps x1.22-1.34 on 1 thread over t = 0-0.05 s, x0.88-0.95 at t = "
+               "0.5-1.3 s, where the lists are rebuilt every 4 steps; 767 against 363 B per "
+               "particle (docs/performance.md)",
                parameters=(Parameter("skin", float, 0.2, "-", "the skin s in units of h: the "
                                      "lists hold the neighbours within 2h + s h and are rebuilt "
                                      "when a particle has moved s h / 2",

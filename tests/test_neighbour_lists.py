@@ -153,6 +153,71 @@ def test_the_dam_break_front_is_that_of_the_rows(repo):
     assert fronts["cell_rows"] > 1.05  # it moved (the column is 1 m wide)
 
 
+def mdbc_rows_densities(sim):
+    """The walls' mDBC densities from the rows of ``sim``'s cells (no lists)."""
+    from numba import get_num_threads
+
+    from pysphysics.boundaries import mdbc
+
+    p, c, w = sim.particles, sim.cells, sim.walls
+    rho = p.rho.copy()
+    volume = p.mass[:p.n_fluid] / p.rho[:p.n_fluid]
+    mdbc.Specialised(mdbc.mdbc_wall_density, w.kernel_id, p.dim)(
+        p.pos, rho, volume, p.mass, p.pid, w.ghost, p.n_fluid, get_num_threads(), c.ncell,
+        c.reach, c.origin, c.inv_cell, c.fluid_start, w.h, w.kernel_alpha, w.rho0,
+        mdbc.MIN_KERNEL_SUM, mdbc.MIN_FIT_RATIO, mdbc._NO_PASSIVE)
+    return rho[p.n_fluid:]
+
+
+def test_mdbc_ghosts_lists_hold_the_fluid_near_each_ghost_and_give_the_rows_densities(repo):
+    """The static walls' ghosts get lists of the fluid within 2h + skin of the positions at the
+    cells' last rebuild, made again at each rebuild; the wall densities over them are those of
+    the rows of the same cells, at the build and when the water has moved since."""
+    case = load_case(repo / "cases" / "dambreak_2d.toml",
+                     ["resolution.dx=0.05", "boundaries.model=mdbc", LISTS])
+    sim = build(case).simulation
+    p, cells, gl = sim.particles, sim.cells, sim.walls.ghost_lists
+    assert gl is not None and gl.entries() > 0  # made at the first sort, counted in run_bytes
+
+    def check_lists():
+        nf = p.n_fluid
+        ghosts = sim.walls.ghost[:, p.pid[nf:]]
+        r2 = np.sum((ghosts[:, :, None] - cells.reference[:, None, :nf]) ** 2, axis=0)
+        r2[np.isnan(r2)] = np.inf
+        for w in range(p.n - nf):
+            near = np.flatnonzero(r2[w] < cells.radius ** 2)
+            assert sorted(gl.index[gl.first[w]:gl.last[w]]) == list(near)
+
+    check_lists()
+    sim.run(0.15)
+    rebuilds = cells.rebuilds
+    while cells.rebuilds == rebuilds:
+        sim.advance(1.0)
+    check_lists()  # made again for the rebuild
+    sim.advance(1.0)
+    moved = largest_displacement(p.pos, cells.reference)
+    assert moved > 0.0 and cells.rebuilds == rebuilds + 1
+    rows = mdbc_rows_densities(sim)
+    sim.walls.apply(p, cells)
+    wet = rows > sim.walls.rho0
+    assert wet.sum() > 20
+    np.testing.assert_allclose(p.rho[p.n_fluid:], rows, rtol=1e-13, atol=0)
+
+
+def test_moving_ghosts_keep_the_rows_of_cells():
+    from pysphysics.boundaries.mdbc import ModifiedDynamicBoundary
+
+    p = random_set(2)
+    cells = VerletCells(np.full(2, -0.2), np.full(2, 1.2), 0.12, 0.03)
+    cells.sort(p, boundary=True)
+    ghost = np.zeros((2, p.n))
+    kwargs = dict(kernel_id=0, h=0.06, kernel_alpha=1.0, rho0=1000.0, n_fluid=p.n_fluid)
+    assert ModifiedDynamicBoundary(ghost, **kwargs).follow_lists(p, cells)
+    assert not ModifiedDynamicBoundary(ghost, moving=(0,), **kwargs).follow_lists(p, cells)
+    assert not ModifiedDynamicBoundary(ghost, **kwargs).follow_lists(
+        p, CellList(np.full(2, -0.2), np.full(2, 1.2), 0.12))
+
+
 def test_lists_are_refused_on_a_gpu_and_on_several_ranks(repo):
     with pytest.raises(CaseError, match=r"run.neighbour_search.*cpu backend only.*run.backend"):
         load_case(repo / "cases" / "dambreak_2d.toml", [LISTS, "run.backend=cuda"])

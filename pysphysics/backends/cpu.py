@@ -72,6 +72,8 @@ class CpuBackend(Backend):
 
     def sort(self, sim, boundary: bool) -> None:
         sim.cells.sort(sim.particles, fluid=True, boundary=boundary)
+        if sim.walls is not None:  # mDBC's ghost lists follow the cells' neighbour lists
+            sim.walls.follow_lists(sim.particles, sim.cells)
 
     def apply_walls(self, sim) -> None:
         sim.walls.apply(sim.particles, sim.cells, sim.passive)

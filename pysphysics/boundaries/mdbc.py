@@ -41,6 +41,9 @@ Ghost points (:meth:`ModifiedDynamicBoundary.for_scene`):
   it (English et al. 2022). The fit needs no time, so a restart from a
   checkpoint finds the ghosts where the paddle is.
 
+With Verlet neighbour lists (``run.neighbour_search = "verlet_list"``) the static walls' ghosts
+get lists of their own (:class:`GhostLists`), made again at each rebuild of the fluid's lists.
+
 The wall velocity in the pair terms (continuity, viscosity) is the wall particles' own: zero for
 static walls, the imposed motion's for a paddle (:mod:`.motion` sets it at every sub-step time).
 """
@@ -55,6 +58,7 @@ from numba import get_num_threads, literally, njit, prange
 from ..jit import CHUNK, INLINE, PARALLEL, Specialised
 from ..kernels import kernel_value
 from ..linalg import solve_small
+from ..neighbour_lists import fill_regions
 from ..neighbours import _cell_of, fill_row_ranges
 from .motion import MOTION_ID, MOTION_REF
 
@@ -225,7 +229,7 @@ def _fitted_wall_density(kernel_id, dim, b, pos, volume, mass, pid, ghost, range
 
     The moments are summed here, not shared with the MLS filter's
     (:func:`pysphysics.filters.mls_density`): this fit sums x_j - x_g in units of h over the
-    fluid block into scalars, one triangle, mirrored; the filter sums x_i - x_j in metres over
+    fluid block into scalars (:func:`_add_moments`), one triangle, mirrored; the filter sums x_i - x_j in metres over
     both blocks into every entry. A shared accumulation would change one of them's rounding.
     Only the solve (:func:`pysphysics.linalg.solve_small`) is shared.
     """
@@ -233,54 +237,67 @@ def _fitted_wall_density(kernel_id, dim, b, pos, volume, mass, pid, ghost, range
     gx = ghost[0, k]
     gy = ghost[1, k]
     gz = ghost[dim - 1, k]
-    # moments of the kernel-weighted linear fit, positions in units of h
-    s0 = 0.0
-    sx = 0.0
-    sy = 0.0
-    sz = 0.0
-    sxx = 0.0
-    sxy = 0.0
-    sxz = 0.0
-    syy = 0.0
-    syz = 0.0
-    szz = 0.0
-    m0 = 0.0
-    mx = 0.0
-    my = 0.0
-    mz = 0.0
+    moments = NO_MOMENTS
     wet = False
     for row in range(nrows):
         j0 = ranges[row, 0]
         j1 = ranges[row, 1]
         wet = wet or j1 > j0
         for j in range(np.uint64(j0), np.uint64(j1)):
-            rx = (pos[0, j] - gx) * inv_h
-            rz = (pos[dim - 1, j] - gz) * inv_h
-            q2 = rx * rx + rz * rz
-            ry = 0.0
-            if dim == 3:
-                ry = (pos[1, j] - gy) * inv_h
-                q2 += ry * ry
-            w = kernel_value(kernel_id, math.sqrt(q2), kernel_alpha)  # np.sqrt: no CUDA lowering
-            mw = mass[j] * w
-            vw = volume[j] * w
-            s0 += vw
-            sx += vw * rx
-            sz += vw * rz
-            sxx += vw * rx * rx
-            sxz += vw * rx * rz
-            szz += vw * rz * rz
-            m0 += mw
-            mx += mw * rx
-            mz += mw * rz
-            if dim == 3:
-                sy += vw * ry
-                sxy += vw * rx * ry
-                syy += vw * ry * ry
-                syz += vw * ry * rz
-                my += mw * ry
+            moments = _add_moments(kernel_id, dim, j, pos, volume, mass, gx, gy, gz, inv_h,
+                                   kernel_alpha, moments)
+    return _density_from_moments(dim, b, pos, gx, gy, gz, inv_h, moments, rho0, min_kernel_sum,
+                                 min_fit_ratio, a, v), wet
+
+
+#: the fit's sums before any candidate: s0, sx, sy, sz, sxx, sxy, sxz, syy, syz, szz, m0, mx, my, mz
+NO_MOMENTS = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+@njit(**INLINE)
+def _add_moments(kernel_id, dim, j, pos, volume, mass, gx, gy, gz, inv_h, kernel_alpha, moments):
+    """The moments of the kernel-weighted linear fit (:func:`_fitted_wall_density`) with fluid
+    particle j added, positions relative to the ghost (gx, gy, gz) in units of h: the volume
+    sums V W [1, r, r r^T] (one triangle) and the mass sums m W [1, r], in the order of
+    :data:`NO_MOMENTS` (the y entries stay 0 in 2D)."""
+    s0, sx, sy, sz, sxx, sxy, sxz, syy, syz, szz, m0, mx, my, mz = moments
+    rx = (pos[0, j] - gx) * inv_h
+    rz = (pos[dim - 1, j] - gz) * inv_h
+    q2 = rx * rx + rz * rz
+    ry = 0.0
+    if dim == 3:
+        ry = (pos[1, j] - gy) * inv_h
+        q2 += ry * ry
+    w = kernel_value(kernel_id, math.sqrt(q2), kernel_alpha)  # np.sqrt: no CUDA lowering
+    mw = mass[j] * w
+    vw = volume[j] * w
+    s0 += vw
+    sx += vw * rx
+    sz += vw * rz
+    sxx += vw * rx * rx
+    sxz += vw * rx * rz
+    szz += vw * rz * rz
+    m0 += mw
+    mx += mw * rx
+    mz += mw * rz
+    if dim == 3:
+        sy += vw * ry
+        sxy += vw * rx * ry
+        syy += vw * ry * ry
+        syz += vw * ry * rz
+        my += mw * ry
+    return (s0, sx, sy, sz, sxx, sxy, sxz, syy, syz, szz, m0, mx, my, mz)
+
+
+@njit(**INLINE)
+def _density_from_moments(dim, b, pos, gx, gy, gz, inv_h, moments, rho0, min_kernel_sum,
+                          min_fit_ratio, a, v):
+    """Wall particle b's density from the moments about its ghost (gx, gy, gz) that
+    :func:`_add_moments` sums: the linear fit's value at the wall particle where the fit is
+    trustworthy, else Shepard's m0 / s0, ``rho0`` with no fluid; at least ``rho0``."""
+    s0, sx, sy, sz, sxx, sxy, sxz, syy, syz, szz, m0, mx, my, mz = moments
     if s0 <= 0.0:
-        return rho0, wet
+        return rho0
     value = m0 / s0
     if s0 >= min_kernel_sum:
         m = dim + 1
@@ -308,7 +325,26 @@ def _fitted_wall_density(kernel_id, dim, b, pos, volume, mass, pid, ghost, range
                      + v[m - 1] * (pos[dim - 1, b] - gz) * inv_h)
             if dim == 3:
                 value += v[2] * (pos[1, b] - gy) * inv_h
-    return max(value, rho0), wet
+    return max(value, rho0)
+
+
+@njit(**INLINE)
+def _listed_wall_density(kernel_id, dim, b, pos, volume, mass, pid, ghost, index, e0, e1, inv_h,
+                         kernel_alpha, rho0, min_kernel_sum, min_fit_ratio, a, v):
+    """:func:`_fitted_wall_density` over a ghost's neighbour list ``index[e0:e1]`` (the fluid
+    candidates of its rows within the list radius, in the rows' order, see
+    :class:`GhostLists`): the same sums over the same candidates in the same order, less those
+    whose kernel value is zero."""
+    k = pid[b]
+    gx = ghost[0, k]
+    gy = ghost[1, k]
+    gz = ghost[dim - 1, k]
+    moments = NO_MOMENTS
+    for e in range(e0, e1):
+        moments = _add_moments(kernel_id, dim, index[e], pos, volume, mass, gx, gy, gz, inv_h,
+                               kernel_alpha, moments)
+    return _density_from_moments(dim, b, pos, gx, gy, gz, inv_h, moments, rho0, min_kernel_sum,
+                                 min_fit_ratio, a, v)
 
 
 @njit(**PARALLEL)
@@ -359,6 +395,141 @@ def mdbc_wall_density(kernel_id, dim, pos, rho, volume, mass, pid, ghost, n_flui
                     dry_cell = ghost_cell
 
 
+@njit(**PARALLEL)
+def mdbc_wall_density_listed(kernel_id, dim, pos, rho, volume, mass, pid, ghost, n_fluid,
+                             nthreads, first, last, index, h, kernel_alpha, rho0, min_kernel_sum,
+                             min_fit_ratio, passive):
+    """:func:`mdbc_wall_density` over the ghosts' neighbour lists (:class:`GhostLists`): wall
+    particle b's fluid candidates ``index[first[b - n_fluid]:last[b - n_fluid]]``; an empty
+    list (a dry or NaN ghost) gives ``rho0``. The densities of the rows of the cells the lists
+    were made from, to round-off (fastmath lets the compiler order the two loops' sums
+    differently: 1e-14 of rho0 in SPHERIC 2)."""
+    kernel_id = literally(kernel_id)
+    dim = literally(dim)
+    n = rho.size
+    inv_h = 1.0 / h
+    masked = passive.size > 0
+    nchunks = (n - n_fluid + CHUNK - 1) // CHUNK
+    for t in prange(nthreads):  # chunks dealt round-robin, as in mdbc_wall_density
+        a = np.empty((dim + 1, dim + 1))
+        v = np.empty(dim + 1)
+        for chunk in range(t, nchunks, nthreads):
+            lo = n_fluid + chunk * CHUNK
+            for b in range(lo, min(lo + CHUNK, n)):
+                if masked and passive[b]:
+                    continue
+                e0 = first[b - n_fluid]
+                e1 = last[b - n_fluid]
+                if e1 == e0:
+                    rho[b] = rho0
+                    continue
+                rho[b] = _listed_wall_density(kernel_id, dim, b, pos, volume, mass, pid, ghost,
+                                              index, e0, e1, inv_h, kernel_alpha, rho0,
+                                              min_kernel_sum, min_fit_ratio, a, v)
+
+
+@njit(**PARALLEL)
+def _fill_ghost_lists(dim, pos, pid, ghost, n_fluid, ncell, reach, origin, inv_cell, fluid_start,
+                      radius2, region_start, first, last, index, needed, nthreads):
+    """Each wall particle b's ghost's fluid candidates j with |x_j - x_g|^2 < ``radius2`` from
+    the rows of cells around the ghost's cell, in the rows' order, into chunk c's region of
+    ``index`` (as :func:`pysphysics.neighbour_lists._fill_lists`); ``first/last`` indexed by
+    b - n_fluid; ``needed[c]``: the entries chunk c found."""
+    dim = literally(dim)
+    n = pid.size
+    nrows = (2 * reach + 1) ** (dim - 1)
+    nchunks = (n - n_fluid + CHUNK - 1) // CHUNK
+    x = pos[0]
+    y = pos[1]
+    z = pos[dim - 1]
+    for t in prange(nthreads):
+        ranges = np.empty((nrows, 2), dtype=np.int64)
+        for chunk in range(t, nchunks, nthreads):
+            lo = n_fluid + chunk * CHUNK
+            k = region_start[chunk]
+            end = region_start[chunk + 1]
+            ranged_cell = -1
+            for b in range(lo, min(lo + CHUNK, n)):
+                first[b - n_fluid] = k
+                g = pid[b]
+                ghost_cell = ghost_cell_of(ghost, g, origin, inv_cell, ncell, dim)
+                if ghost_cell >= 0:
+                    if ghost_cell != ranged_cell:
+                        ranged_cell = ghost_cell
+                        fill_row_ranges(ghost_cell, ncell, dim, fluid_start, reach, nrows,
+                                        ranges)
+                    gx = ghost[0, g]
+                    gy = ghost[1, g]
+                    gz = ghost[dim - 1, g]
+                    for row in range(nrows):
+                        for j in range(ranges[row, 0], ranges[row, 1]):
+                            dx = x[j] - gx
+                            dz = z[j] - gz
+                            r2 = dx * dx + dz * dz
+                            if dim == 3:
+                                dy = y[j] - gy
+                                r2 += dy * dy
+                            if r2 < radius2:
+                                if k < end:
+                                    index[k] = j
+                                k += 1
+                last[b - n_fluid] = k
+            needed[chunk] = k - region_start[chunk]
+
+
+class GhostLists:
+    """Neighbour lists of the static walls' ghost points, kept with the fluid's lists of a
+    :class:`pysphysics.neighbour_lists.VerletCells` and made again at each of its rebuilds.
+
+    A ghost point of a static wall does not move, and between the cells' rebuilds no particle
+    moves half the skin s from where it was at the rebuild (``VerletCells.reference``). A list
+    of the fluid within 2h + s of the ghost, made from the reference positions, therefore holds
+    every fluid particle within 2h of it until the next rebuild, as the rows of those cells do;
+    it holds about 1/4 of the rows' candidates in 3D (cells of (2h + s)/2 searched 5 wide). The
+    lists are made from the reference positions, so whenever they are made after a rebuild they
+    are the same. Moving ghosts (paddles, moving tanks, floating bodies) keep the rows: a ghost
+    moved with a body's rotation may move farther than any of the body's particles.
+
+    On SPHERIC 2 (AMD Zen 4, one process) the pass over the lists took 10.4 ms against the
+    rows' 19.5 ms on 1 thread, 5.3 against 9.7 ms on 2; a build costs 13.8 and 6.9 ms, one per
+    rebuild of the cells (benchmarks/NOTES.md)."""
+
+    def __init__(self, dim: int):
+        self.first = np.zeros(0, dtype=np.int64)
+        self.last = np.zeros(0, dtype=np.int64)
+        self.index = np.zeros(0, dtype=np.int32)
+        self._needed = np.zeros(0, dtype=np.int64)
+        self._region_start = np.zeros(1, dtype=np.int64)
+        self._made_for = None  # (the cells, their rebuild count) of the present lists
+        self._fill_pass = Specialised(_fill_ghost_lists, dim)
+
+    def update(self, cells, particles, ghost) -> None:
+        """Make the lists again if ``cells`` rebuilt its lists since they were made."""
+        if self._made_for == (id(cells), cells.rebuilds):
+            return
+        nf, n = particles.n_fluid, particles.n
+        nwalls = n - nf
+        nchunks = (nwalls + CHUNK - 1) // CHUNK
+        if self.first.size != nwalls:
+            self.first = np.zeros(nwalls, dtype=np.int64)
+            self.last = np.zeros(nwalls, dtype=np.int64)
+        if self._needed.size != nchunks:
+            self._needed = np.zeros(nchunks, dtype=np.int64)
+            self._region_start = np.zeros(nchunks + 1, dtype=np.int64)
+        self.index = fill_regions(
+            lambda index: self._fill_pass(
+                cells.reference, particles.pid, ghost, nf, cells.ncell, cells.reach,
+                cells.origin, cells.inv_cell, cells.fluid_start, cells.radius ** 2,
+                self._region_start, self.first, self.last, index, self._needed,
+                get_num_threads()),
+            self._needed, self._region_start, self.index)
+        self._made_for = (id(cells), cells.rebuilds)
+
+    def entries(self) -> int:
+        """Entries in the lists now."""
+        return int(np.sum(self.last - self.first))
+
+
 _NO_PASSIVE = np.zeros(0, dtype=np.uint8)
 
 
@@ -378,6 +549,9 @@ class ModifiedDynamicBoundary:
         self.kernel_alpha = float(kernel_alpha)
         self.rho0 = float(rho0)
         self._pass = None  # the compiled pass, specialised on (kernel, dim) at the first call
+        # the ghosts' lists and their pass, made at the first call with Verlet neighbour lists
+        self.ghost_lists = None
+        self._listed_pass = None
         # the fluid's m/rho, made anew at each pass; sized now, so that the memory a case
         # reports before its first step holds it
         self._volume = np.empty(int(n_fluid))
@@ -435,19 +609,41 @@ class ModifiedDynamicBoundary:
             cols = particles.pid[idx]
             self.ghost[:, cols] = rot @ self.ghost_rest[:, cols] + shift[:, None]
 
+    def follow_lists(self, particles, cells) -> bool:
+        """With the fluid's neighbour lists (:class:`pysphysics.neighbour_lists.VerletCells`)
+        and no moving ghosts: make the ghosts' lists (:class:`GhostLists`) again if the cells
+        rebuilt theirs, and return True (the pass reads the lists); else False (it searches the
+        rows of cells). Called after each sort and before each pass."""
+        if cells.lists() is None or self.moving:
+            return False
+        if self.ghost_lists is None:
+            self.ghost_lists = GhostLists(particles.dim)
+            self._listed_pass = Specialised(mdbc_wall_density_listed, self.kernel_id,
+                                            particles.dim)
+        self.ghost_lists.update(cells, particles, self.ghost)
+        return True
+
     def apply(self, particles, cells, passive=None) -> None:
         """Overwrite the wall particles' density from the fluid (before the equation of state);
         ``passive``: see :func:`mdbc_wall_density` (None: every wall)."""
         if self.moving:
             self.follow_motions(particles)
-        if self._pass is None:
-            self._pass = Specialised(mdbc_wall_density, self.kernel_id, particles.dim)
         nf = particles.n_fluid
         if self._volume.shape != (nf,):
             self._volume = np.empty(nf)
         np.divide(particles.mass[:nf], particles.rho[:nf], out=self._volume)
+        passive = _NO_PASSIVE if passive is None else passive
+        if self.follow_lists(particles, cells):
+            gl = self.ghost_lists
+            self._listed_pass(particles.pos, particles.rho, self._volume, particles.mass,
+                              particles.pid, self.ghost, nf, get_num_threads(), gl.first,
+                              gl.last, gl.index, self.h, self.kernel_alpha, self.rho0,
+                              MIN_KERNEL_SUM, MIN_FIT_RATIO, passive)
+            return
+        if self._pass is None:
+            self._pass = Specialised(mdbc_wall_density, self.kernel_id, particles.dim)
         self._pass(particles.pos, particles.rho, self._volume, particles.mass, particles.pid,
                    self.ghost,
                    particles.n_fluid, get_num_threads(), cells.ncell, cells.reach, cells.origin,
                    cells.inv_cell, cells.fluid_start, self.h, self.kernel_alpha, self.rho0,
-                   MIN_KERNEL_SUM, MIN_FIT_RATIO, _NO_PASSIVE if passive is None else passive)
+                   MIN_KERNEL_SUM, MIN_FIT_RATIO, passive)

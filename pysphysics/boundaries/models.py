@@ -14,7 +14,8 @@
 
 ``data["wall_continuity"]``: whether the wall particles integrate their own continuity equation
 (the pair loop's wall gather is compiled in); ``data["wall_pass"]``: the class whose
-``for_scene(...)`` builds the per-step wall pass (None: no pass).
+``for_scene(...)`` builds the per-step wall pass (None: no pass): its ``apply(particles, cells,
+passive)`` before each rate evaluation, its ``follow_lists(particles, cells)`` after each sort.
 """
 
 from __future__ import annotations
