@@ -101,8 +101,10 @@ def run_variant(case_file, name, overrides, wavelengths, periods, out_root, thre
     x = np.array([s["x"] for s in m["gauges"]])
     heights = np.array([s["height"] for s in m["gauges"]])
     first = np.array([s["first_harmonic_height"] for s in m["gauges"]])
+    filtered = np.array([s["filtered_height"] for s in m["gauges"]])
     loss, _, resid = height_decay(x, heights, wavelength)
     loss1, _, _ = height_decay(x, first, wavelength)
+    loss_filtered, _, _ = height_decay(x, filtered, wavelength)
     target = wm.wave_height
     result = {"variant": name, "overrides": list(overrides), "dx": case.resolution.dx,
               "depth_particles": depth / case.resolution.dx,
@@ -112,17 +114,26 @@ def run_variant(case_file, name, overrides, wavelengths, periods, out_root, thre
               "target_height": target, "x_over_L": list(x / wavelength),
               "height_over_target": list(heights / target),
               "first_harmonic_over_target": list(first / target),
+              "filtered_over_target": list(filtered / target),
               "loss_per_wavelength": loss, "first_harmonic_loss_per_wavelength": loss1,
+              "filtered_loss_per_wavelength": loss_filtered,
               "fit_residual": resid, "particles": summary.particles, "steps": summary.steps,
               "wall_time_s": wall, "periods": periods, "gap_wavelengths": gap}
     done.write_text(json.dumps(result, indent=2) + "\n")
     return result
 
 
+def filtered_loss(result) -> str:
+    """The filtered height's loss per wavelength of a result, '-' for one measured before it."""
+    loss = result.get("filtered_loss_per_wavelength")
+    return "-" if loss is None else f"{100 * loss:.2f} %"
+
+
 def table(results) -> str:
     rows = [("| variant | overrides | particles per depth / H / L | H/H_target at the gauges | "
-             "loss per L (H) | loss per L (2 a1) | particles | steps | wall time |"),
-            "|---|---|---|---|---|---|---|---|---|"]
+             "loss per L (H) | loss per L (2 a1) | loss per L (H filtered at 5 f) | particles | "
+             "steps | wall time |"),
+            "|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         rows.append(
             f"| {r['variant']} | {' '.join(r['overrides']) or '(the case)'} | "
@@ -130,7 +141,8 @@ def table(results) -> str:
             f"{r['wavelength_particles']:.0f} | "
             f"{', '.join(f'{v:.3f}' for v in r['height_over_target'])} | "
             f"{100 * r['loss_per_wavelength']:.2f} % | "
-            f"{100 * r['first_harmonic_loss_per_wavelength']:.2f} % | {r['particles']} | "
+            f"{100 * r['first_harmonic_loss_per_wavelength']:.2f} % | "
+            f"{filtered_loss(r)} | {r['particles']} | "
             f"{r['steps']} | {r['wall_time_s'] / 60:.1f} min |")
     return "\n".join(rows)
 

@@ -73,3 +73,28 @@ def test_mdbc_on_the_piston_makes_the_height_of_dynamic_boundaries_at_kh2(tmp_pa
         assert result["height_ratio"] == pytest.approx(1.0, abs=0.10)
         assert result["period_ratio"] == pytest.approx(1.0, abs=0.02)
     assert r["mdbc"]["height_ratio"] == pytest.approx(r["dynamic"]["height_ratio"], abs=0.02)
+
+
+@pytest.mark.slow
+def test_the_shipped_piston_case_loses_under_1_percent_per_wavelength_at_kh1(tmp_path):
+    """Issue 21's decay goal (docs/waves.md, "The decay at kh = 1, filtered"): the shipped
+    piston case at its own resolution in the flat flume of benchmarks/wave_propagation.py,
+    gauges 1, 2 and 3 wavelengths from the paddle, 2 waves a gauge, the damping zone 2.5
+    wavelengths past them; about 9 min on one core. Held to on the height filtered at 5 f and
+    on the first harmonic (recorded -0.17 % and 0.31 %); the raw zero up-crossing height of 2
+    waves scatters by 1-2 % a gauge (recorded 1.17 %), so it is only bounded."""
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "benchmarks"))
+    from wave_propagation import run_variant
+
+    fast = ["time.integrator=verlet", "physics.precision=float32"]
+    r = run_variant(root / "cases" / "wavetank_piston.toml", "case", fast, [1, 2, 3], 2,
+                    tmp_path, threads=1, gap=2.5)
+    assert r["kh"] == pytest.approx(1.0, abs=0.02)
+    assert abs(r["filtered_loss_per_wavelength"]) < 0.01
+    assert abs(r["first_harmonic_loss_per_wavelength"]) < 0.01
+    assert r["loss_per_wavelength"] < 0.025
+    assert min(r["filtered_over_target"]) > 0.93

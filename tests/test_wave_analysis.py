@@ -5,8 +5,8 @@ import pytest
 
 from pysphysics import waves
 from pysphysics.post.wave_analysis import (bound_and_free, free_second_harmonic,
-                                           harmonic_amplitudes, incident_and_reflected,
-                                           zero_upcrossing_waves)
+                                           harmonic_amplitudes, harmonic_height,
+                                           incident_and_reflected, zero_upcrossing_waves)
 
 
 def test_zero_upcrossing_ignores_a_bound_harmonic():
@@ -29,6 +29,31 @@ def test_harmonic_amplitudes_of_a_travelling_wave():
         c = harmonic_amplitudes(t, eta, period, 2.0, 4)
         assert c[0] == pytest.approx(0.02 * np.exp(1j * (k * x + 0.3)), abs=3e-5)
         assert c[1] == pytest.approx(0.004 * np.exp(1j * (2 * k * x - 1.0)), abs=3e-5)
+
+
+def test_the_filtered_height_is_the_noise_free_crest_to_trough_height():
+    """A Stokes-like wave (crests sharper than troughs) sampled at T/40 with noise of 1 % of H,
+    as an SPH gauge reads the shipped piston case: the raw zero up-crossing heights over 2 waves
+    are biased up by the noise (+1.0 %); the height of the first five fitted harmonics is the
+    noise-free wave's to 0.3 % and scatters less, and a wave without noise gives its own
+    height."""
+    period, height = 1.15, 0.035
+    w = 2 * np.pi / period
+    t = np.arange(0, 20, period / 40)
+    clean = 0.5 * height * np.cos(w * t) + 0.05 * height * np.cos(2 * w * t)
+    fine = np.linspace(0, period, 4001)
+    true = np.ptp(0.5 * height * np.cos(w * fine) + 0.05 * height * np.cos(2 * w * fine))
+    assert harmonic_height(harmonic_amplitudes(t, clean, period, 2.3, 2, 5)) == pytest.approx(
+        true, rel=1e-6)
+    raw, filtered = [], []
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        noisy = clean + 0.01 * height * rng.standard_normal(t.size)
+        raw.append(zero_upcrossing_waves(t, noisy, 2.3).heights[:2].mean())
+        filtered.append(harmonic_height(harmonic_amplitudes(t, noisy, period, 2.3, 2, 5)))
+    assert np.mean(raw) > 1.006 * true  # the noise's extremes add to the range
+    assert abs(np.mean(filtered) / true - 1) < 0.003
+    assert np.std(filtered) < 0.8 * np.std(raw)  # 0.52 % against 0.73 % of H
 
 
 def test_bound_and_free_separates_two_second_harmonics():

@@ -8,7 +8,10 @@ ramped wave train reaches it (the ramp's end travels at the group velocity). The
 is compared with the Biesel target H, and the mean period with the paddle's. Beside it the first
 harmonic's height 2 |c1| over the same 4 periods is reported (``first_harmonic_ratio``): that is
 what linear theory predicts; the crest-to-trough height of a non-linear wave also holds its
-harmonics (at kh = 0.5 and H/h = 1/3 it is 1.2-1.4 times 2 |c1|).
+harmonics (at kh = 0.5 and H/h = 1/3 it is 1.2-1.4 times 2 |c1|). And the filtered height
+(``filtered_height``): the crest-to-trough height of the window's first five harmonics, the
+record low-passed at 5 f, which particle-scale noise on the gauge does not raise
+(:func:`pysphysics.post.wave_analysis.harmonic_height`).
 
 Run it with ``python -m pysphysics.post.validate_waves --paddle piston --kh 1.0 [--documented]``
 (``--documented``: the depth, settings and gap of docs/waves.md, ``DOCUMENTED_RUNS``) or the slow test
@@ -25,9 +28,12 @@ from pathlib import Path
 import numpy as np
 
 from ..io.gauges import SURFACE_FILE, read_gauges
-from .wave_analysis import harmonic_amplitudes, zero_upcrossing_waves
+from .wave_analysis import harmonic_amplitudes, harmonic_height, zero_upcrossing_waves
 
 MEASURE_PERIODS = 4
+#: harmonics of the window's fit: the first three give the harmonic ratios, all five the filtered
+#: height (:func:`pysphysics.post.wave_analysis.harmonic_height`)
+FILTER_HARMONICS = 5
 
 #: the wave cases' physics until the standing-wave study of docs/waves.md (artificial viscosity
 #: alpha = 0.01 on fluid and walls, Fourtakas diffusion, h = 1.7 dx, c0 = 10 sqrt(gh)), with
@@ -133,16 +139,18 @@ def measure(run_dir, depth: float, period: float, ramp_time: float, g: float = 9
         heights = stats.heights[:periods]  # the first complete waves after t0
         wave_periods = stats.periods[:periods]
         # what linear theory predicts is the first harmonic: 2 |c1| over the same periods
-        c = harmonic_amplitudes(time, eta, period, t0, periods, harmonics=3)
+        c = harmonic_amplitudes(time, eta, period, t0, periods, harmonics=FILTER_HARMONICS)
         gauges.append({"x": x, "t_start": t0, "height": float(np.mean(heights)),
                        "period": float(np.mean(wave_periods)), "waves": int(heights.size),
                        "first_harmonic_height": float(2 * abs(c[0])),
+                       "filtered_height": harmonic_height(c),
                        "harmonic_ratios": [float(abs(c[1]) / abs(c[0])),
                                            float(abs(c[2]) / abs(c[0]))]})
     return {"gauges": gauges,
             "height": float(np.mean([s["height"] for s in gauges])),
             "period": float(np.mean([s["period"] for s in gauges])),
             "first_harmonic_height": float(np.mean([s["first_harmonic_height"] for s in gauges])),
+            "filtered_height": float(np.mean([s["filtered_height"] for s in gauges])),
             "waves_per_gauge": min(s["waves"] for s in gauges)}
 
 
@@ -206,6 +214,7 @@ def run_validation(paddle: str, kh: float, out_root="runs/validation_waves", thr
               "target_height": wm.wave_height, "period_target": wm.period,
               "height_ratio": m["height"] / wm.wave_height, "period_ratio": m["period"] / wm.period,
               "first_harmonic_ratio": m["first_harmonic_height"] / wm.wave_height,
+              "filtered_height_ratio": m["filtered_height"] / wm.wave_height,
               "order": wm.order, "gap_wavelengths": gap, "measure_periods": measure_periods,
               "boundary_model": case.boundaries.model,
               "integrator": case.time.integrator, "precision": case.physics.precision,

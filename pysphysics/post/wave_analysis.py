@@ -66,6 +66,24 @@ def harmonic_amplitudes(t, eta, period: float, t_start: float, n_periods: int,
     return coef[1::2] + 1j * coef[2::2]
 
 
+def harmonic_height(c, samples: int = 2001) -> float:
+    """Crest-to-trough height (m) of the periodic wave sum_n Re{c_n exp(-i n w t)}, n = 1..len(c)
+    (:func:`harmonic_amplitudes`), over one period sampled ``samples`` times.
+
+    The height of a record low-passed at its ``len(c)``-th harmonic: what a zero up-crossing
+    height would read without the noise above it. Particle-scale noise on an SPH surface gauge
+    (a fraction of dx, uncorrelated from sample to sample) biases a crest-to-trough range of raw
+    samples upwards and scatters it from wave to wave; the harmonics fitted over the window
+    remove the bias and part of the scatter (``tests/test_wave_analysis.py``: noise of 1 % of H
+    at T/40 over 2 waves raised the raw height by 1.0 %, the filtered one by 0.02 %), as a
+    wave laboratory low-passes its gauges' records."""
+    c = np.asarray(c, dtype=complex)
+    phase = 2.0 * np.pi * np.arange(samples) / samples
+    n = np.arange(1, c.size + 1)
+    eta = (c[None, :] * np.exp(-1j * phase[:, None] * n[None, :])).real.sum(axis=1)
+    return float(eta.max() - eta.min())
+
+
 def bound_and_free(x, c2, k_bound: float, k_free: float) -> tuple[complex, complex, float]:
     """Split second-harmonic amplitudes c2(x) measured at gauges x into a bound wave travelling at
     2k and a free one at k_free: c2(x) = B exp(i k_bound x) + F exp(i k_free x), least squares.
