@@ -7,8 +7,8 @@ the two simulations side by side in one process.
 
 Both are built from the same case (the lists' side with ``run.neighbour_search=verlet_list``),
 take 3 steps (compile), run on to the simulated time ``--start`` (s; the flow, and so the
-lists' rebuild rate, changes as the dam breaks), then alternate slices of ``--steps`` steps, ``--rounds`` times per thread
-count; each slice's ms per step, the ratio rows/lists per round and the median are printed with
+lists' rebuild rate, changes as the dam breaks), then alternate slices of ``--steps`` steps,
+``--rounds`` times per thread count; each slice's ms per step, the ratio rows/lists per round and the median are printed with
 the CPU model, and the lists' rebuilds per step and listed pairs per fluid particle. The two runs
 advance the same simulated time per slice to within their own time steps (the rates differ only
 in round-off).

@@ -177,7 +177,13 @@ def test_mdbc_ghosts_lists_hold_the_fluid_near_each_ghost_and_give_the_rows_dens
                      ["resolution.dx=0.05", "boundaries.model=mdbc", LISTS])
     sim = build(case).simulation
     p, cells, gl = sim.particles, sim.cells, sim.walls.ghost_lists
-    assert gl is not None and gl.entries() > 0  # made at the first sort, counted in run_bytes
+    assert gl is not None and gl.entries() > 0  # made at the first sort
+    from pysphysics.memory import run_bytes
+
+    counted = run_bytes(sim)
+    sim.walls.ghost_lists = None
+    assert counted - run_bytes(sim) >= gl.index.nbytes + gl.first.nbytes + gl.last.nbytes
+    sim.walls.ghost_lists = gl
 
     def check_lists():
         nf = p.n_fluid

@@ -227,9 +227,9 @@ def _fitted_wall_density(kernel_id, dim, b, pos, volume, mass, pid, ghost, range
     candidate costs one square root and no division; ``a`` and ``v`` are (dim + 1)^2 and
     dim + 1 work arrays, overwritten.
 
-    The moments are summed here, not shared with the MLS filter's
+    The moments (:func:`_add_moments`) are not shared with the MLS filter's
     (:func:`pysphysics.filters.mls_density`): this fit sums x_j - x_g in units of h over the
-    fluid block into scalars (:func:`_add_moments`), one triangle, mirrored; the filter sums x_i - x_j in metres over
+    fluid block into scalars, one triangle, mirrored; the filter sums x_i - x_j in metres over
     both blocks into every entry. A shared accumulation would change one of them's rounding.
     Only the solve (:func:`pysphysics.linalg.solve_small`) is shared.
     """
@@ -484,8 +484,9 @@ class GhostLists:
     A ghost point of a static wall does not move, and between the cells' rebuilds no particle
     moves half the skin s from where it was at the rebuild (``VerletCells.reference``). A list
     of the fluid within 2h + s of the ghost, made from the reference positions, therefore holds
-    every fluid particle within 2h of it until the next rebuild, as the rows of those cells do;
-    it holds about 1/4 of the rows' candidates in 3D (cells of (2h + s)/2 searched 5 wide). The
+    every fluid particle within 2h of it until the next rebuild, as the rows of those cells do.
+    By volume it holds about 1/4 of the rows' candidates in 3D: a sphere of 2.2 h, 44.6 h^3,
+    against 125 cells of 1.1 h, 166 h^3 (SPHERIC 2: 128 entries per wet ghost). The
     lists are made from the reference positions, so whenever they are made after a rebuild they
     are the same. Moving ghosts (paddles, moving tanks, floating bodies) keep the rows: a ghost
     moved with a body's rotation may move farther than any of the body's particles.
