@@ -123,6 +123,15 @@ def kernel_value(kernel_id, q, alpha):
 
 
 @njit(**INLINE)
+def support_q2(kernel_id):
+    """(r / h)^2 at the edge of the support of the kernel selected by ``kernel_id`` (W = 0 at
+    and beyond it), for the passes that skip a candidate outside it (compile-time constant)."""
+    if kernel_id == QUINTIC_SPLINE:
+        return 9.0
+    return 4.0
+
+
+@njit(**INLINE)
 def kernel_gradient(kernel_id, q, alpha, h):
     """Gradient factor F (``grad W = F r_ij``) for the kernel selected by ``kernel_id``."""
     if kernel_id == WENDLAND_C2:

@@ -56,7 +56,7 @@ import numpy as np
 from numba import get_num_threads, literally, njit, prange
 
 from ..jit import CHUNK, INLINE, PARALLEL, Specialised
-from ..kernels import kernel_value
+from ..kernels import kernel_value, support_q2
 from ..linalg import solve_small
 from ..neighbour_lists import fill_regions
 from ..neighbours import _cell_of, fill_row_ranges
@@ -245,7 +245,7 @@ def _fitted_wall_density(kernel_id, dim, b, pos, volume, mass, pid, ghost, range
         wet = wet or j1 > j0
         for j in range(np.uint64(j0), np.uint64(j1)):
             moments = _add_moments(kernel_id, dim, j, pos, volume, mass, gx, gy, gz, inv_h,
-                                   kernel_alpha, moments)
+                                   kernel_alpha, moments, dim == 3)
     return _density_from_moments(dim, b, pos, gx, gy, gz, inv_h, moments, rho0, min_kernel_sum,
                                  min_fit_ratio, a, v), wet
 
@@ -255,12 +255,23 @@ NO_MOMENTS = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0
 
 
 @njit(**INLINE)
-def _add_moments(kernel_id, dim, j, pos, volume, mass, gx, gy, gz, inv_h, kernel_alpha, moments):
+def _add_moments(kernel_id, dim, j, pos, volume, mass, gx, gy, gz, inv_h, kernel_alpha, moments,
+                 skip_outside):
     """The moments of the kernel-weighted linear fit (:func:`_fitted_wall_density`) with fluid
     particle j added, positions relative to the ghost (gx, gy, gz) in units of h: the volume
     sums V W [1, r, r r^T] (one triangle) and the mass sums m W [1, r], in the order of
-    :data:`NO_MOMENTS` (the y entries stay 0 in 2D)."""
-    s0, sx, sy, sz, sxx, sxy, sxz, syy, syz, szz, m0, mx, my, mz = moments
+    :data:`NO_MOMENTS` (the y entries stay 0 in 2D).
+
+    ``skip_outside`` (a constant of the caller): a candidate outside the kernel's support
+    returns at once, without the square root, the kernel and the sums it adds nothing to. The
+    rows' pass in 3D gains by that branch, unlike the pair loop, whose branch-free body was
+    faster (benchmarks/NOTES.md): 64 % of the pass's candidates are outside the support in
+    SPHERIC 2 at the impact (254 candidates per wet ghost), and the pass runs x1.10-1.21 faster
+    on 1 thread, x1.03-1.20 on 2 (`benchmarks/mdbc_pass_ab.py`, five processes), the same
+    densities to the bit. In 2D, 42 % are outside (its 2D analog at 90 particles per depth) and
+    the branch made the pass x0.90: the rows' pass keeps the branch-free sums there, as the
+    lists do (their candidates lie within 2h + skin, 3/4 of them within the support by
+    volume in 3D)."""
     rx = (pos[0, j] - gx) * inv_h
     rz = (pos[dim - 1, j] - gz) * inv_h
     q2 = rx * rx + rz * rz
@@ -268,6 +279,9 @@ def _add_moments(kernel_id, dim, j, pos, volume, mass, gx, gy, gz, inv_h, kernel
     if dim == 3:
         ry = (pos[1, j] - gy) * inv_h
         q2 += ry * ry
+    if skip_outside and q2 >= support_q2(kernel_id):
+        return moments
+    s0, sx, sy, sz, sxx, sxy, sxz, syy, syz, szz, m0, mx, my, mz = moments
     w = kernel_value(kernel_id, math.sqrt(q2), kernel_alpha)  # np.sqrt: no CUDA lowering
     mw = mass[j] * w
     vw = volume[j] * w
@@ -342,7 +356,7 @@ def _listed_wall_density(kernel_id, dim, b, pos, volume, mass, pid, ghost, index
     moments = NO_MOMENTS
     for e in range(e0, e1):
         moments = _add_moments(kernel_id, dim, index[e], pos, volume, mass, gx, gy, gz, inv_h,
-                               kernel_alpha, moments)
+                               kernel_alpha, moments, False)
     return _density_from_moments(dim, b, pos, gx, gy, gz, inv_h, moments, rho0, min_kernel_sum,
                                  min_fit_ratio, a, v)
 
