@@ -231,6 +231,46 @@ def test_race_to_time_takes_turns_to_the_end_and_splits_the_wall_time_into_fifth
     assert parts == [1.0, 2.0, 0.0, 0.0, 4.0] and sum(parts) == 7.0
 
 
+def test_race_to_time_names_the_keys_where_two_case_files_differ(tmp_path):
+    """--own-cases prints what the baseline's case file and the tree's set differently: a
+    changed value, a key only one of them sets, and nothing for the keys they share."""
+    import race_to_time
+
+    old, new = tmp_path / "old.toml", tmp_path / "new.toml"
+    old.write_text('[case]\nname = "a"\n[time]\ncfl = 0.2\nintegrator = "leapfrog"\n')
+    new.write_text('[case]\nname = "a"\n[time]\ncfl = 0.3\nintegrator = "leapfrog"\n'
+                   '[physics]\nprecision = "float32"\n')
+    assert race_to_time.case_differences(old, new) == (
+        "physics.precision (unset) -> float32, time.cfl 0.2 -> 0.3")
+    assert race_to_time.case_differences(old, old) == ""
+
+
+def test_the_mdbc_pass_ab_counts_the_ghosts_candidates_and_those_within_the_support(repo):
+    """benchmarks/mdbc_pass_ab.py: the wet ghosts' candidates in the rows of cells hold every
+    fluid particle within 2h of a ghost, as many as an O(N^2) count finds, among more."""
+    import mdbc_pass_ab
+
+    from pysphysics.assemble import build
+    from pysphysics.io.casefile import load_case
+
+    sim = build(load_case(repo / "cases" / "spheric_test2.toml",
+                          ["resolution.dx=0.04", "physics.precision=float64"])).simulation
+    sim.advance(sim.time + 1e-3)  # sorted cells, as the pass reads them
+    p, walls = sim.particles, sim.walls
+    nf = p.n_fluid
+    wet, cand, inside = mdbc_pass_ab.candidates(p.pos, p.pid, walls.ghost, nf, sim.cells,
+                                                walls.h)
+    ghosts = walls.ghost[:, p.pid[nf:]]
+    ghosts = ghosts[:, np.isfinite(ghosts[0])]
+    fluid = p.pos[:, :nf]
+    near = 0
+    for k in range(0, ghosts.shape[1], 512):  # |x_j - g|^2 < (2h)^2, 512 ghosts at a time
+        g = ghosts[:, k:k + 512]
+        d2 = (g * g).sum(0)[:, None] + (fluid * fluid).sum(0)[None, :] - 2.0 * g.T @ fluid
+        near += int((d2 < 4.0 * walls.h**2).sum())
+    assert inside == near > 0 and cand > inside and 0 < wet <= p.n - nf
+
+
 def test_the_neighbour_list_prototype_lists_every_pair_within_its_radius_in_row_order():
     """benchmarks/neighbour_list_prototype.py: the CSR list of each fluid particle's candidates
     within a radius holds exactly the pairs an O(N^2) search finds, of the block it was built
