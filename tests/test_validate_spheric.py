@@ -40,6 +40,24 @@ def test_the_experiment_itself_scores_no_error(tmp_path):
     assert p1["peak_experiment_2ms"] < p1["peak_experiment"]
     assert abs(p1["arrival_simulation"] - p1["arrival_experiment"]) <= 0.001
     assert len(vs.plot(tmp_path, r)) == 2 and "RMS(H4)" in vs.table(r)
+    assert set(r["rms_every_gauge"]) == {"H1", "H2", "H3", "H4"}
+    assert max(r["rms_every_gauge"].values()) < 1e-3
+    for n in vs.LOAD_SENSORS:
+        assert [m["window"] for m in r["load_means"][n]] == [[0.6, 0.9], [0.9, 1.2]]
+        for m in r["load_means"][n]:
+            assert m["simulation"] == pytest.approx(m["experiment"], rel=1e-3, abs=1.0)
+    assert "P3 mean: " in vs.table(r)
+
+
+def test_every_gauge_and_the_loads_see_a_late_run(tmp_path):
+    """The extra figures are the run's, not the experiment's: a delayed record misses H1 and H3
+    and carries other mean loads (the experiment's windows still read the experiment)."""
+    exact, late = vs.compare(fake_run(tmp_path / "exact")), vs.compare(
+        fake_run(tmp_path / "late", shift=0.1))
+    assert min(late["rms_every_gauge"][n] for n in ("H1", "H3")) > 0.01
+    m_exact, m_late = exact["load_means"]["P1"][0], late["load_means"]["P1"][0]
+    assert m_late["experiment"] == m_exact["experiment"]
+    assert abs(m_late["simulation"] - m_exact["simulation"]) > 10.0  # Pa
 
 
 def test_a_late_run_is_scored_late(tmp_path):

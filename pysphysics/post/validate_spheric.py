@@ -44,6 +44,11 @@ LAG_MARGIN = 0.05  # s, kept between the lag window's end and the end of the com
 H_NAMES = ("H1", "H2", "H3", "H4")
 P_NAMES = tuple(f"P{k}" for k in range(1, 9))
 LOW_SENSOR = "P1_low"  # not in the experiment: the front face 3 mm above the bed
+#: the front face's sensors, and the windows after the impact over which their mean load is read
+#: (the flow against the face settles from about 0.6 s; the return wave comes over the box at
+#: about 1.5 s)
+LOAD_SENSORS = ("P1", "P2", "P3", "P4")
+LOAD_WINDOWS = ((0.6, 0.9), (0.9, 1.2))
 _DATA = "spheric_test2_kleefsman2005_exp_0-3s.csv"
 
 
@@ -193,6 +198,18 @@ def compare(run_dir, t_end: float = 2.0) -> dict:
         if "lag_H4" in out:
             out["P1"]["arrival_simulation_origin_from_H4"] = (out["P1"]["arrival_simulation"]
                                                               - out["lag_H4"]["lag_s"])
+    # every wave probe, and the front face's mean loads after the impact: what a user reads
+    # beside the goals' figures (docs/spheric.md, "The time step and the precision")
+    out["rms_every_gauge"] = {n: _rms_fraction(te, exp[n], *heights[n], t_end)
+                              for n in H_NAMES if n in heights}
+    out["load_means"] = {}
+    for n in LOAD_SENSORS:
+        if n in pressures:
+            ts, ps = pressures[n]
+            out["load_means"][n] = [
+                {"window": [a, b], "experiment": float(np.nanmean(exp[n][(te >= a) & (te < b)])),
+                 "simulation": float(np.nanmean(ps[(ts >= a) & (ts < b)]))}
+                for a, b in LOAD_WINDOWS if b <= t_end]
     if LOW_SENSOR in pressures:
         ts, ps = pressures[LOW_SENSOR]
         win = (ts > IMPACT_AFTER) & (ts <= t_end)
@@ -275,6 +292,15 @@ def table(result: dict) -> str:
         rows.append(f"front face 3 mm above the bed (no experimental sensor): first impact "
                     f"{low['arrival_simulation']:.3f} s, peak {low['peak_simulation'] / 1e3:.2f} kPa "
                     f"raw, {low['peak_simulation_2ms'] / 1e3:.2f} kPa 2 ms average")
+    every = result.get("rms_every_gauge", {})
+    if every:
+        rows.append("every wave probe: " + "   ".join(
+            f"RMS({n}) / 0.55 m = {v:.3f}" for n, v in every.items()))
+    for n, means in result.get("load_means", {}).items():
+        if means:
+            rows.append(f"{n} mean: " + "; ".join(
+                f"{m['simulation'] / 1e3:.2f} kPa over {m['window'][0]:g}-{m['window'][1]:g} s "
+                f"(experiment {m['experiment'] / 1e3:.2f})" for m in means))
     if "lag_H4" in result:
         lag = result["lag_H4"]
         rows.append(f"diagnostic: the H4 draw-down over {lag['window'][0]:g}-{lag['window'][1]:g} s"
