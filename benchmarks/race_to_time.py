@@ -2,6 +2,7 @@
 
     python benchmarks/race_to_time.py [--baseline 6d6e985] [--case spheric_test2.toml]
                                       [--t-end 2.0] [--slice 0.02] [--threads 2] [--set KEY=VALUE]
+                                      [--tree-set KEY=VALUE] [--own-cases]
 
 Issue 22 asks for the default SPHERIC Benchmark 2 case to t = 2 s on 2 threads at least 2x faster
 than the main of the day it was filed, the two measured in the same run. Both packages build the
@@ -18,6 +19,12 @@ over the whole run and over each fifth of it (the flow, and so the cost of a ste
 dam breaks), and each side's fluid particles at the end (the SPHERIC tank's roof is open: water
 thrown over it leaves the run). Observers (gauges, output) are not
 run: what is timed is the solver's step loop, ``Simulation.advance``.
+
+By default both sides build the tree's case file: the ratio is the code's speed on one case.
+``--own-cases`` gives each side its own revision's case file instead (the baseline's from
+``git show``): the default case as a user of each revision runs it, the case's own choices (a
+time step, a precision) included; the header prints where the two files differ. ``--set``
+overrides the case for both sides, ``--tree-set`` for the tree's side only.
 """
 
 from __future__ import annotations
@@ -76,6 +83,28 @@ def race(sims: dict, t_end: float, slice_s: float, progress: bool = False) -> di
     return out
 
 
+def case_differences(a: Path, b: Path) -> str:
+    """The keys whose values differ between two case files, as "key a -> b" (the TOML read
+    without the package: only what the files say)."""
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10: the package's dependency
+        import tomli as tomllib
+
+    def flat(d, prefix=""):
+        out = {}
+        for k, v in d.items():
+            if isinstance(v, dict):
+                out.update(flat(v, f"{prefix}{k}."))
+            else:
+                out[f"{prefix}{k}"] = v
+        return out
+
+    fa, fb = (flat(tomllib.loads(p.read_text())) for p in (a, b))
+    return ", ".join(f"{k} {fa.get(k, '(unset)')} -> {fb.get(k, '(unset)')}"
+                     for k in sorted(set(fa) | set(fb)) if fa.get(k) != fb.get(k))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline", default="6d6e985",
@@ -86,6 +115,10 @@ def main(argv=None):
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a case override, for both sides")
+    ap.add_argument("--tree-set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a case override for the tree's side only")
+    ap.add_argument("--own-cases", action="store_true",
+                    help="each side runs its own revision's case file (default: the tree's)")
     a = ap.parse_args(argv)
     tree = {m: importlib.import_module(f"pysphysics.{m}") for m in ("assemble", "io.casefile",
                                                                      "jit")}
@@ -96,14 +129,25 @@ def main(argv=None):
         sys.path.insert(0, tmp)
         base = {m: importlib.import_module(f"{ab.BASELINE_NAME}.{m}")
                 for m in ("assemble", "io.casefile")}
-        case = REPO / "cases" / a.case
-        sims = {side: mods["assemble"].build(mods["io.casefile"].load_case(case, a.set)).simulation
+        cases = {"baseline": REPO / "cases" / a.case, "tree": REPO / "cases" / a.case}
+        if a.own_cases:
+            cases["baseline"] = Path(tmp) / a.case
+            cases["baseline"].write_text(subprocess.run(
+                ["git", "-C", str(REPO), "show", f"{a.baseline}:cases/{a.case}"],
+                capture_output=True, text=True, check=True).stdout)
+        sets = {"baseline": a.set, "tree": a.set + a.tree_set}
+        sims = {side: mods["assemble"].build(
+                    mods["io.casefile"].load_case(cases[side], sets[side])).simulation
                 for side, mods in (("baseline", base), ("tree", tree))}
         head = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
                                  capture_output=True, text=True).stdout.strip()
         print(f"{a.case} {' '.join(a.set)} to t = {a.t_end:g} s, {a.threads} thread(s), "
               f"slices of {a.slice:g} s; baseline {a.baseline} ({commit}) against the tree "
-              f"(HEAD {head} and its working changes)")
+              f"(HEAD {head} and its working changes"
+              + (f"; the tree's side also {' '.join(a.tree_set)}" if a.tree_set else "") + ")")
+        if a.own_cases:
+            print("each side runs its own revision's case file; they differ in: "
+                  + (case_differences(cases["baseline"], cases["tree"]) or "nothing"))
         print(f"CPU: {cpu_model()}, {os.cpu_count()} CPUs; load average before "
               f"{load_before[0]:.2f}")
         print(f"particles {sims['tree'].particles.n} ({sims['tree'].particles.n_fluid} fluid); "
