@@ -42,6 +42,11 @@ VARIANTS = {
     # the wave cases' choices (docs/waves.md, "The wave cases' physics now")
     "wave_physics": _WAVE_PHYSICS,
     "wave_physics_c0_15": _WAVE_PHYSICS + ["fluid.c0_coefficient=15.0"],
+    # the time step: the case's Courant number 0.2 (DualSPHysics' default) against larger ones
+    # (docs/spheric.md, "The time step")
+    "cfl_0.3": ["time.cfl=0.3"],
+    "cfl_0.4": ["time.cfl=0.4"],
+    "cfl_0.5": ["time.cfl=0.5"],
 }
 
 

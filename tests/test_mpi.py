@@ -128,8 +128,10 @@ def runs(tmp_path_factory):
     pysphysics([*wave, "--out", base / "ranks2_wave"], ranks=2)
     out["serial_wave"], out["ranks2_wave"] = base / "serial_wave", base / "ranks2_wave"
     # SPHERIC Benchmark 2 in 3D: mDBC walls, the leapfrog, wire gauges and wall pressure sensors
+    # in float64, for which the tolerances are set (module docstring): in the case's float32
+    # the two runs ended 4.9e-9 m apart
     spheric = [ROOT / "cases" / "spheric_test2.toml", "--set", "resolution.dx=0.04",
-               "--end-time", "0.04"]
+               "--set", "physics.precision=float64", "--end-time", "0.04"]
     pysphysics([*spheric, "--out", base / "serial_spheric"])
     pysphysics([*spheric, "--out", base / "ranks2_spheric"], ranks=2)
     out["serial_spheric"], out["ranks2_spheric"] = base / "serial_spheric", base / "ranks2_spheric"

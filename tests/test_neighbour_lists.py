@@ -131,7 +131,10 @@ def test_rates_over_the_lists_are_the_rows_rates_before_and_after_moving(repo, w
 
 
 def test_3d_rates_over_the_lists_are_the_rows_rates(repo):
-    case = load_case(repo / "cases" / "spheric_test2.toml", ["resolution.dx=0.04", LISTS])
+    # in float64 (the case runs float32): the two gathers add the same pairs in another order,
+    # which float64 resolves to the tolerance of assert_same_rates
+    case = load_case(repo / "cases" / "spheric_test2.toml",
+                     ["resolution.dx=0.04", LISTS, "physics.precision=float64"])
     sim = build(case).simulation
     for _ in range(3):
         sim.advance(1.0)
