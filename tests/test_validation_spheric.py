@@ -69,6 +69,6 @@ def test_face_pressures_carry_the_load_after_the_impact(spheric, repo):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="16.4 kPa at 18 particles per depth: issue 21 open")
+@pytest.mark.xfail(strict=True, reason="16.2 kPa at 18 particles per depth: issue 21 open")
 def test_p1_peak_within_40_percent(spheric):
     assert spheric["P1"]["peak_simulation_2ms"] == pytest.approx(10940.0, rel=0.40)
