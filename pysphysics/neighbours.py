@@ -145,7 +145,10 @@ def counting_sort_block(pos, lo, hi, origin, inv_cell, ncell, cell, start, order
     """Counting sort of particles ``lo..hi-1`` by cell.
 
     Writes ``order`` (block-relative source index for each sorted slot), ``start`` (global index of
-    the first particle of each cell; ``start[ncells]`` = hi) and ``cell`` for the sorted slots.
+    the first particle of each cell; ``start[ncells]`` = hi) and ``cell`` for the sorted slots;
+    returns True when ``order`` is the identity (the block was sorted already: a static wall
+    block, or a fluid block that only lost particles), so that the caller can skip the
+    permutation.
     """
     dim = pos.shape[0]
     ncells = count.size
@@ -162,12 +165,15 @@ def counting_sort_block(pos, lo, hi, origin, inv_cell, ncell, cell, start, order
         acc += count[c]
         count[c] = start[c] - lo  # reuse as the insertion cursor (block-relative)
     start[ncells] = hi
+    identity = True
     for k in range(m):
         c = tmp[k]
         slot = count[c]
         order[slot] = k
         cell[lo + slot] = c
         count[c] = slot + 1
+        identity = identity and slot == k
+    return identity
 
 
 @njit(**SERIAL)
@@ -262,10 +268,9 @@ class CellList:
             blocks.append((nf, n, self.boundary_start))
         for lo, hi, start in blocks:
             order = np.empty(hi - lo, dtype=np.int64)
-            counting_sort_block(
-                particles.pos, lo, hi, self.origin, self.inv_cell, self.ncell, self.cell, start,
-                order, self._count,
-            )
+            if counting_sort_block(particles.pos, lo, hi, self.origin, self.inv_cell, self.ncell,
+                                   self.cell, start, order, self._count):
+                continue  # sorted already: every array stays as it is
             buf = np.empty(hi - lo)
             ibuf = np.empty(hi - lo, dtype=np.int64)
             for a in particles.vector_arrays():

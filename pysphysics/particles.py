@@ -87,13 +87,13 @@ class ParticleSet:
         keep[np.asarray(indices, dtype=np.int64)] = False
         keep[self.n_fluid:] = True
         self.n_fluid = int(keep[: self.n_fluid].sum())
-        self.pos = np.ascontiguousarray(self.pos[:, keep])
-        self.vel = np.ascontiguousarray(self.vel[:, keep])
-        self.rho = self.rho[keep]
-        self.mass = self.mass[keep]
-        self.kind = self.kind[keep]
-        self.pid = self.pid[keep]
-        self.extras = {k: np.ascontiguousarray(v[..., keep]) for k, v in self.extras.items()}
+        # np.take of the kept indices, not a boolean mask: along the last axis of a (dim, n)
+        # array the mask took 5-6 ms for SPHERIC 2's 81 161 particles, take 0.26 ms
+        kept = np.flatnonzero(keep)
+        self.pos, self.vel, self.rho, self.mass, self.kind, self.pid = (
+            np.take(a, kept, axis=-1)
+            for a in (self.pos, self.vel, self.rho, self.mass, self.kind, self.pid))
+        self.extras = {k: np.take(v, kept, axis=-1) for k, v in self.extras.items()}
 
     def state_arrays(self) -> dict:
         """Every per-particle array, by name (for snapshots and checkpoints)."""

@@ -8,6 +8,7 @@ from pysphysics.guards import EXIT_DIVERGED, EXIT_PARTICLES_LOST, GuardFailure
 from pysphysics.io.casefile import load_case
 from pysphysics.post.results import read_series
 from pysphysics.assemble import build
+from test_neighbours import random_set
 
 COARSE = ["resolution.dx=0.05"]
 
@@ -61,6 +62,38 @@ def test_escaped_particles_stop_the_run_or_are_dropped(repo):
     assert s.simulation.guards.dropped == 3
     s.simulation.run(0.02)  # and the run goes on
     assert np.all(np.isfinite(s.particles.pos))
+
+
+def test_dropping_keeps_every_other_particle_in_order():
+    ps = random_set(3, 50, 20, seed=2)
+    ps.extras["rate_acc"] = np.arange(3.0 * ps.n).reshape(3, ps.n)
+    before = {k: a.copy() for k, a in ps.state_arrays().items()}
+    gone = [3, 17, 48]
+    ps.drop_fluid(gone)
+    keep = np.ones(70, dtype=bool)
+    keep[gone] = False
+    assert ps.n_fluid == 47 and ps.n == 67
+    for k, a in ps.state_arrays().items():
+        np.testing.assert_array_equal(a, before[k][..., keep])
+        assert a.flags["C_CONTIGUOUS"]
+
+
+def test_the_last_good_state_is_the_one_before_the_step(repo):
+    """Every array of the snapshot, the walls' blocks included, equals the state before the
+    step: in steady steps (static walls: the walls' positions are copied once) and after particles
+    were dropped (new arrays), with dynamic and with mDBC walls."""
+    for extra in (["guards.on_escape=drop"], ["boundaries.model=mdbc", "guards.on_escape=drop"]):
+        s = coarse_setup(repo, *extra)
+        sim = s.simulation
+        for step in range(6):
+            if step == 3:
+                s.particles.pos[-1, :2] = 100.0  # dropped at the end of this step
+            before = {k: a.copy() for k, a in s.particles.state_arrays().items()}
+            sim.advance(1.0)
+            assert sim.last_good[1] == step
+            for k, a in sim.last_good[2].items():
+                np.testing.assert_array_equal(a, before[k], err_msg=f"{extra} step {step}: {k}")
+        assert sim.guards.dropped == 2
 
 
 def test_wall_penetration_is_detected(repo):

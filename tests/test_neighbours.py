@@ -6,7 +6,7 @@ import pytest
 
 from pysphysics.eos import tait_b, update_pressure_terms
 from pysphysics.jit import Specialised
-from pysphysics.neighbours import CellList, count_neighbours
+from pysphysics.neighbours import CellList, count_neighbours, counting_sort_block
 from pysphysics.particles import ParticleSet
 
 
@@ -50,3 +50,34 @@ def test_cell_search_equals_brute_force(dim, cells_per_support):
     brute = (d2 < radius**2).sum(axis=1) - 1
     np.testing.assert_array_equal(counts, brute)
     assert brute.mean() > 3  # the test exercises real neighbourhoods
+
+
+def _sort_block(ps, cells, lo, hi):
+    order = np.empty(hi - lo, dtype=np.int64)
+    start = np.zeros(cells.ncells + 1, dtype=np.int64)
+    cell = np.zeros(ps.n, dtype=np.int64)
+    identity = counting_sort_block(ps.pos, lo, hi, cells.origin, cells.inv_cell, cells.ncell,
+                                   cell, start, order, np.zeros(cells.ncells, dtype=np.int64))
+    return identity, order
+
+
+def test_a_block_sorted_already_is_left_as_it_is():
+    """The sort skips the permutation of a block in cell order (static walls, a fluid block
+    that only lost particles), and only then."""
+    ps = random_set(3, 300, 120, seed=5)
+    cells = CellList(np.zeros(3), np.ones(3), 0.13, 2)
+    cells.sort(ps, fluid=True, boundary=True)
+    for lo, hi in ((0, ps.n_fluid), (ps.n_fluid, ps.n)):
+        identity, order = _sort_block(ps, cells, lo, hi)
+        assert identity and np.array_equal(order, np.arange(hi - lo))
+    before = {k: a.copy() for k, a in ps.state_arrays().items()}
+    cells.sort(ps, fluid=True, boundary=True)
+    for k, a in ps.state_arrays().items():
+        np.testing.assert_array_equal(a, before[k])
+    # one fluid particle moved into another cell: the block is permuted again
+    ps.pos[:, 0] = ps.pos[:, ps.n_fluid - 1]
+    identity, order = _sort_block(ps, cells, 0, ps.n_fluid)
+    assert not identity and not np.array_equal(order, np.arange(ps.n_fluid))
+    pid0 = ps.pid[0]
+    cells.sort(ps, fluid=True)
+    assert ps.pid[0] != pid0
