@@ -39,11 +39,18 @@ INTEGRATION_KERNELS = IntegrationKernels(
 )
 
 
+#: the particle arrays whose wall block a step leaves as it is when the walls do not move
+WALLS_STATIC = ("pos", "vel", "mass", "kind", "pid")
+
+
 class CpuBackend(Backend):
-    """numba on the host (see the module docstring). Holds no state: the arrays are the host's."""
+    """numba on the host (see the module docstring). Holds no state: the arrays are the host's
+    (but for what :meth:`snapshot` last copied whole)."""
 
     name = "cpu"
     integrate = INTEGRATION_KERNELS
+    #: (the snapshot's arrays, the particle arrays of WALLS_STATIC) of the last whole copy
+    _whole_copy = (None, ())
 
     def __repr__(self) -> str:
         return "CpuBackend()"
@@ -65,9 +72,23 @@ class CpuBackend(Backend):
         if good is None or any(good[2][k].shape != a.shape
                                for k, a in arrays.items() if k in good[2]):
             sim.last_good = (sim.time, sim.step_count, {k: a.copy() for k, a in arrays.items()})
+            self._whole_copy = (sim.last_good[2], [arrays[k] for k in WALLS_STATIC])
             return
+        # Static walls keep their positions, velocities, masses, kinds and ids from step to step,
+        # in arrays that stay the same objects (a drop or a restore replaces them): then only the
+        # fluid block of those is copied, 44 % of SPHERIC 2's snapshot. Moving walls, floating
+        # bodies and a parallel run's halos (its backend wraps this one) copy everything.
+        nf = sim.particles.n_fluid
+        into, of = self._whole_copy
+        static = (sim.backend is self and sim.motions is None and sim.bodies is None
+                  and into is good[2] and all(a is arrays[k] for a, k in zip(of, WALLS_STATIC)))
         for k, a in arrays.items():
-            np.copyto(good[2][k], a)
+            if static and k in WALLS_STATIC:
+                np.copyto(good[2][k][..., :nf], a[..., :nf])
+            else:
+                np.copyto(good[2][k], a)
+        if not static:
+            self._whole_copy = (good[2], [arrays[k] for k in WALLS_STATIC])
         sim.last_good = (sim.time, sim.step_count, good[2])
 
     def sort(self, sim, boundary: bool) -> None:
