@@ -227,3 +227,48 @@ def test_first_impact_figures_of_a_known_record():
     assert f["peak_peer_spacing"] == pytest.approx(2.0)
     rows = {(r["scheme"], r["H_over_dx"]): r for r in peer_reference()}
     assert rows[("wcsph", 40.0)]["P1_peak1_p_over_rhogH"] == pytest.approx(2.8005)
+
+
+def test_a_sample_reads_only_the_fluid_near_its_gauges_and_reads_the_same(repo, tmp_path,
+                                                                          monkeypatch):
+    """A sample interpolates from the fluid within one support of its lines and points only:
+    every particle within the kernel's reach of a reading is among them, far fewer than the
+    fluid, and the readings are those of the whole fluid to round-off."""
+    from pysphysics.assemble import build
+    from pysphysics.io.gauges import GaugeRecorder
+    from pysphysics.observers import gauge_recorder
+
+    case = load_case(repo / "cases" / "dambreak_2d.toml", [
+        "resolution.dx=0.05", "gauges.surface_x=[0.6]", 'gauges.surface_reading="wire"',
+        "gauges.sensor_x=[0.5, 0.0]", "gauges.sensor_z=[0.0, 0.3]",
+        'gauges.sensor_normals="+z +x"', "gauges.sensor_diameter=0.1",
+        "gauges.probe_x=[0.4]", "gauges.probe_z=[0.2]"])
+    setup = build(case)
+    sim = setup.simulation
+    for _ in range(30):  # the column falling: a field that is not uniform
+        sim.advance(1.0)
+    rec = gauge_recorder(setup, tmp_path / "near")
+    p, nf = sim.particles, sim.particles.n_fluid
+    near = rec._fluid_near(p.pos[:, :nf])
+    assert 0 < near.size < 0.6 * nf
+    support = 2.0 * setup.scheme.h
+    x, z = p.pos[:, :nf]
+    reach = np.zeros(nf, dtype=bool)
+    for line in rec.surface_points[0]:
+        reach |= np.abs(x - line) < support
+    for pts in [*rec.sensor_points, rec.probe_points]:
+        for px, pz in pts.T:
+            reach |= np.hypot(x - px, z - pz) < support
+    assert set(np.flatnonzero(reach)) <= set(near)
+    rec.sample(sim)
+    rec.close()
+    monkeypatch.setattr(GaugeRecorder, "_fluid_near", lambda self, pos: np.arange(pos.shape[1]))
+    every = gauge_recorder(setup, tmp_path / "all")
+    every.sample(sim)
+    every.close()
+    for name in ("surface.csv", SENSORS_FILE, "probes.csv"):
+        a = read_gauges(tmp_path / "near" / "gauges" / name)
+        b = read_gauges(tmp_path / "all" / "gauges" / name)
+        assert list(a.columns) == list(b.columns)
+        for col in a.columns:
+            np.testing.assert_allclose(a[col], b[col], rtol=2e-6, atol=1e-6, err_msg=col)

@@ -225,6 +225,20 @@ class BodyRecorder(PeriodicSampler):
         self.file.close()
 
 
+def _in_boxes(axes, lo, hi) -> np.ndarray:
+    """Indices of the columns of ``axes`` (d, n) strictly inside any of the boxes
+    ``lo[:, k] .. hi[:, k]`` (d, k), in order. One pass over every column for the boxes' common
+    box, then each box's own test on the few inside it: 9 sensors over SPHERIC 2's 57 401 walls
+    took 34 ms a sample when each point scanned them all, 1.2 ms so (the same selection)."""
+    common = np.all((axes > lo.min(axis=1)[:, None]) & (axes < hi.max(axis=1)[:, None]), axis=0)
+    inside = np.flatnonzero(common)
+    candidates = axes[:, inside]
+    near = np.zeros(inside.size, dtype=bool)
+    for k in range(lo.shape[1]):
+        near |= np.all((candidates > lo[:, k, None]) & (candidates < hi[:, k, None]), axis=0)
+    return inside[near]
+
+
 class _NoRecord:
     """The record of a rank that does not write (parallel runs: rank 0 writes)."""
 
@@ -253,6 +267,8 @@ class GaugeRecorder(PeriodicSampler):
         self.wire = surface_reading == "wire"
         #: one (dim, k) array of face points per sensor (see :func:`sensor_points`)
         self.sensor_points = [np.asarray(face, dtype=float) for face in sensor_faces]
+        self._sensor_flat = (np.hstack(self.sensor_points) if self.sensor_points
+                             else np.zeros((dim, 0)))
         self.gravity = None if gravity is None else np.asarray(gravity, dtype=float)
         #: a moving tank's motion (``TankMotion``): every point is fixed to the tank, given in its
         #: frame at rest, and the particles are read in that frame
@@ -263,6 +279,8 @@ class GaugeRecorder(PeriodicSampler):
         self.reducer = reducer
         self.files = []
         self._surface = self._probes = self._sensors = None
+        self._wall_index = {}  # _walls_near's selections while the walls stay put
+        self._walls_of = -1  # the wall count they were made for
         line_axes = "xy" if dim == 3 else "x"
         point_axes = "xyz" if dim == 3 else "xz"
         if self.surface_points.shape[1]:
@@ -326,8 +344,20 @@ class GaugeRecorder(PeriodicSampler):
 
             pos = self.frame.to_tank(pos, sim.time)
             wall_pos = p.extras[MOTION_REF][:, nf:]
-        vol = p.mass[:nf] / p.rho[:nf]
+        # only the fluid within one support of a gauge's line or point: every particle that
+        # adds to a reading, without sorting the whole fluid at each sample (SPHERIC 2 samples
+        # at 1 kHz, about every second step)
+        near = self._fluid_near(pos)
+        pos = pos[:, near]
+        vol = p.mass[:nf][near] / p.rho[:nf][near]
         wall_vol = p.mass[nf:] / p.rho[nf:]
+        # the walls near the gauges, found once where the walls read stay where they are: no
+        # paddle or floating body moves them (a moving tank's are read at rest), a serial run
+        static = self.reducer is None and (self.frame is not None or (
+            getattr(sim, "motions", None) is None and getattr(sim, "bodies", None) is None))
+        if not static or self._walls_of != wall_pos.shape[1]:
+            self._wall_index = {}
+        self._walls_of = wall_pos.shape[1]
         walls = (self._walls_near(wall_pos, wall_vol, self.surface_points, horizontal=True)
                  if self.surface_walls and self._surface else None)
         interp = Interpolator(pos, vol, self.kernel, self.h, self.dim, walls=walls)
@@ -341,14 +371,15 @@ class GaugeRecorder(PeriodicSampler):
             sim.update_pressure()
             sim.to_host()
         if self._sensors is not None:
-            flat = np.hstack(self.sensor_points)
+            flat = self._sensor_flat
             wall = Interpolator(*self._walls_near(wall_pos, wall_vol, flat), self.kernel, self.h,
                                 self.dim)
             phi_w = wall.fluid_fraction(flat)
             ends = np.cumsum([pts.shape[1] for pts in self.sensor_points])[:-1]
             if self.frame is None:
                 p_face = self._reduce(interp.wall_pressure(
-                    flat, sim.pressure[:nf], p.rho[:nf], self.gravity, wall_fraction=phi_w), flat)
+                    flat, sim.pressure[:nf][near], p.rho[:nf][near], self.gravity,
+                    wall_fraction=phi_w), flat)
                 means = [float(np.mean(part)) for part in np.split(p_face, ends)]
             else:  # g - a_w of each sensor, in the tank's axes
                 means = []
@@ -356,13 +387,13 @@ class GaugeRecorder(PeriodicSampler):
                     accel = self.frame.acceleration(pts.mean(axis=1), sim.time)
                     g = self.frame.vector_to_tank(self.gravity - accel, sim.time)
                     means.append(float(np.mean(interp.wall_pressure(
-                        pts, sim.pressure[:nf], p.rho[:nf], g, wall_fraction=phi))))
+                        pts, sim.pressure[:nf][near], p.rho[:nf][near], g, wall_fraction=phi))))
             self._sensors.write(t + "," + ",".join(f"{v:.7g}" for v in means) + "\n")
         if self._probes is not None:
-            vel = p.vel[:, :nf]
+            vel = p.vel[:, :nf][:, near]
             if self.frame is not None:
                 vel = self.frame.vector_to_tank(vel, sim.time)
-            fields = np.vstack([vel, sim.pressure[None, :nf]])
+            fields = np.vstack([vel, sim.pressure[None, :nf][:, near]])
             vals = self._reduce(np.asarray(interp.interpolate(self.probe_points, fields)),
                                 self.probe_points)  # (dim + 1, m)
             self._probes.write(t + "," + ",".join(f"{v:.7g}" for v in vals.T.ravel()) + "\n")
@@ -379,22 +410,37 @@ class GaugeRecorder(PeriodicSampler):
         """(positions, volumes) of the wall particles (``wall`` (dim, nb), ``volume`` (nb,))
         within one support of any of ``points`` (dim, k), or of vertical lines at ``points``
         (dim - 1, k) when ``horizontal`` (the only walls a surface search can see)."""
+        key = (id(points), horizontal)  # the recorder's own arrays of lines and points
+        idx = self._wall_index.get(key)
+        if idx is None:
+            support = self._support()
+            axes = wall[:-1] if horizontal else wall
+            idx = self._wall_index[key] = _in_boxes(axes, points - support, points + support)
+        return wall[:, idx], volume[idx]
+
+    def _fluid_near(self, pos) -> np.ndarray:
+        """Indices of the fluid particles (``pos`` (dim, n)) within one support, in every
+        coordinate, of a surface gauge's line or of a sensor's or probe's point, in order: all
+        that add to a reading."""
+        support = self._support()
+        near = np.zeros(pos.shape[1], dtype=bool)
+        if self._surface is not None:
+            lines = self.surface_points
+            near[_in_boxes(pos[:-1], lines - support, lines + support)] = True
+        # a box per sensor around its face points, and one per probe
+        boxes = [(pts.min(axis=1), pts.max(axis=1)) for pts in self.sensor_points]
+        if self._probes is not None:
+            boxes += list(zip(self.probe_points.T, self.probe_points.T))
+        if boxes:
+            lo = np.stack([b[0] for b in boxes], axis=1) - support
+            hi = np.stack([b[1] for b in boxes], axis=1) + support
+            near[_in_boxes(pos, lo, hi)] = True
+        return np.flatnonzero(near)
+
+    def _support(self) -> float:
         from ..kernels import support_radius
 
-        support = support_radius(self.kernel) * self.h
-        axes = wall[:-1] if horizontal else wall
-        # one pass over every wall particle for the points' common box, then each point's own
-        # test on the few inside it: 9 sensors over SPHERIC 2's 57 401 walls took 34 ms a sample
-        # when each point scanned them all, 1.2 ms so (the same selection)
-        lo = points.min(axis=1) - support
-        hi = points.max(axis=1) + support
-        inside = np.flatnonzero(np.all((axes > lo[:, None]) & (axes < hi[:, None]), axis=0))
-        candidates = axes[:, inside]
-        near = np.zeros(inside.size, dtype=bool)
-        for point in points.T:
-            near |= np.all(np.abs(candidates - point[:, None]) < support, axis=0)
-        idx = inside[near]
-        return wall[:, idx], volume[idx]
+        return support_radius(self.kernel) * self.h
 
     def close(self):
         for f in self.files:
