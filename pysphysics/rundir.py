@@ -99,4 +99,7 @@ def environment_info(threads: int) -> dict:
         "threads": threads,
         "threading_layer": threading_layer(),
         "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY", ""),
+        # libgomp's spin before the sleep: x1.26 on small cases on a quiet machine, x0.5 beside
+        # other jobs (docs/performance.md, "Threads on a shared machine")
+        "gomp_spincount": os.environ.get("GOMP_SPINCOUNT", ""),
     }

@@ -22,3 +22,14 @@ def test_threads_wait_passively_unless_the_user_says_otherwise():
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                          check=True).stdout
     assert json.loads(out)[0] == "ACTIVE"
+
+
+def test_the_run_records_the_threads_wait_settings(monkeypatch):
+    from pysphysics.rundir import environment_info
+
+    monkeypatch.setenv("GOMP_SPINCOUNT", "20000")
+    info = environment_info(2)
+    assert info["gomp_spincount"] == "20000" and info["omp_wait_policy"] == os.environ.get(
+        "OMP_WAIT_POLICY", "")
+    monkeypatch.delenv("GOMP_SPINCOUNT")
+    assert environment_info(2)["gomp_spincount"] == ""
