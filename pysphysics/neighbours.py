@@ -141,6 +141,13 @@ def block_row_range(cc, row, nrows, ncell, dim, fluid_start, boundary_start, rea
 
 
 @njit(**SERIAL)
+def _cells_of_block(pos, lo, m, origin, inv_cell, ncell, dim, out):
+    """``out[k]`` = the cell of particle ``lo + k``, k < m (:func:`_cell_of`)."""
+    for k in range(m):
+        out[k] = _cell_of(pos, lo + k, origin, inv_cell, ncell, dim)
+
+
+@njit(**SERIAL)
 def counting_sort_block(pos, lo, hi, origin, inv_cell, ncell, cell, start, order, count):
     """Counting sort of particles ``lo..hi-1`` by cell.
 
@@ -155,10 +162,15 @@ def counting_sort_block(pos, lo, hi, origin, inv_cell, ncell, cell, start, order
     count[:] = 0
     m = hi - lo
     tmp = np.empty(m, dtype=np.int64)
+    # the cells first, with the dimension a constant, then the counts: the cells' loop without
+    # the counts' scatter ran the sort x2.2 faster (SPHERIC 2's fluid block 0.36 -> 0.16 ms, the
+    # 2D dam break's 0.115 -> 0.050 ms; benchmarks/NOTES.md)
+    if dim == 3:
+        _cells_of_block(pos, lo, m, origin, inv_cell, ncell, 3, tmp)
+    else:
+        _cells_of_block(pos, lo, m, origin, inv_cell, ncell, 2, tmp)
     for k in range(m):
-        c = _cell_of(pos, lo + k, origin, inv_cell, ncell, dim)
-        tmp[k] = c
-        count[c] += 1
+        count[tmp[k]] += 1
     acc = lo
     for c in range(ncells):
         start[c] = acc
