@@ -272,3 +272,35 @@ def test_a_sample_reads_only_the_fluid_near_its_gauges_and_reads_the_same(repo, 
         assert list(a.columns) == list(b.columns)
         for col in a.columns:
             np.testing.assert_allclose(a[col], b[col], rtol=2e-6, atol=1e-6, err_msg=col)
+
+
+def test_a_recorder_kept_over_a_run_reads_what_a_new_one_reads(repo, tmp_path):
+    """The walls a recorder selected at its first sample are reused only while the wall block
+    keeps its order: in a moving tank the walls are sorted again every step, and a kept recorder
+    must read the sensor as a new one does."""
+    from pysphysics.assemble import build
+    from pysphysics.observers import gauge_recorder
+
+    case = load_case(repo / "cases" / "sloshing_2d.toml", [
+        "resolution.dx=0.025", "gauges.interval=0.001", "tank_motion.roll_amplitude=10.0",
+        "tank_motion.roll_period=2.0", "tank_motion.ramp_periods=0.0",
+        "tank_motion.cycles=0.0"])
+    setup = build(case)
+    sim = setup.simulation
+    kept = gauge_recorder(setup, tmp_path / "kept")
+    kept.sample(sim)
+    order = sim.particles.pid[sim.particles.n_fluid:].copy()
+    while sim.time < 0.2:
+        sim.advance(0.2)
+    assert not np.array_equal(order, sim.particles.pid[sim.particles.n_fluid:])  # re-sorted
+    kept.sample(sim)
+    kept.close()
+    new = gauge_recorder(setup, tmp_path / "new")
+    new.sample(sim)
+    new.close()
+    for name in (SENSORS_FILE, "surface.csv"):
+        a = read_gauges(tmp_path / "kept" / "gauges" / name)
+        b = read_gauges(tmp_path / "new" / "gauges" / name)
+        for col in a.columns:
+            np.testing.assert_allclose(a[col][-1], b[col][-1], rtol=2e-6, atol=1e-6,
+                                       err_msg=col)

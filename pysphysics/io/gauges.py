@@ -351,10 +351,11 @@ class GaugeRecorder(PeriodicSampler):
         pos = pos[:, near]
         vol = p.mass[:nf][near] / p.rho[:nf][near]
         wall_vol = p.mass[nf:] / p.rho[nf:]
-        # the walls near the gauges, found once where the walls read stay where they are: no
-        # paddle or floating body moves them (a moving tank's are read at rest), a serial run
-        static = self.reducer is None and (self.frame is not None or (
-            getattr(sim, "motions", None) is None and getattr(sim, "bodies", None) is None))
+        # the walls near the gauges, found once while the wall block keeps its order: nothing
+        # moves them (a paddle, a floating body or a moving tank, whose walls are sorted again
+        # at every step even though they are read at rest), in a serial run
+        static = (self.reducer is None and getattr(sim, "motions", None) is None
+                  and getattr(sim, "bodies", None) is None)
         if not static or self._walls_of != wall_pos.shape[1]:
             self._wall_index = {}
         self._walls_of = wall_pos.shape[1]
