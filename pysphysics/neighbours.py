@@ -162,9 +162,9 @@ def counting_sort_block(pos, lo, hi, origin, inv_cell, ncell, cell, start, order
     count[:] = 0
     m = hi - lo
     tmp = np.empty(m, dtype=np.int64)
-    # the cells first, with the dimension a constant, then the counts: the cells' loop without
-    # the counts' scatter ran the sort x2.2 faster (SPHERIC 2's fluid block 0.36 -> 0.16 ms, the
-    # 2D dam break's 0.115 -> 0.050 ms; benchmarks/NOTES.md)
+    # the cells first, in a loop of their own with the dimension a constant, then the counts:
+    # the sort ran x2.2 faster so (SPHERIC 2's fluid block 0.36 -> 0.16 ms, the 2D dam break's
+    # 0.115 -> 0.050 ms; which of the two gives it was not separated; benchmarks/NOTES.md)
     if dim == 3:
         _cells_of_block(pos, lo, m, origin, inv_cell, ncell, 3, tmp)
     else:
